@@ -16,10 +16,42 @@ pub(crate) fn sgn(v: Real) -> Real {
     }
 }
 
+/// Below this argument [`exp_neg`] and [`exp_relax`] take `e^{−x}` and `e^{−x} − 1` from
+/// their Taylor polynomials instead of libm (issue 7): 2⁻¹³ ≈ 1.2e-4, where the first term
+/// left out is below 2⁻⁵⁵ of the value (under a tenth of an ulp), so the result stays within
+/// 2 ulp of libm's (`small_argument_exponentials_match_libm` test). A libm call is ~40
+/// cycles on the servo step's critical path (velocity → friction → velocity); slow sliding
+/// (|v| ≪ v_s) and the bristle relaxation of one substep (σ0|v|h/g ≪ 1) live down here.
+pub(crate) const SMALL_ARGUMENT: Real = 1.0 / 8192.0;
+
+/// `e^{−x}` for `x ≥ 0` (0 where it underflows), through its cubic Taylor polynomial below
+/// [`SMALL_ARGUMENT`].
+#[inline]
+pub(crate) fn exp_neg(x: Real) -> Real {
+    if x < SMALL_ARGUMENT {
+        1.0 - x * (1.0 - 0.5 * x * (1.0 - x * (1.0 / 3.0)))
+    } else if x > 745.2 {
+        0.0
+    } else {
+        (-x).exp()
+    }
+}
+
+/// `e^{−a} − 1` for `a ≥ 0`, through its quartic Taylor polynomial below [`SMALL_ARGUMENT`].
+#[inline]
+pub(crate) fn exp_m1_neg(a: Real) -> Real {
+    if a < SMALL_ARGUMENT {
+        -a * (1.0 - 0.5 * a * (1.0 - a * (1.0 / 3.0) * (1.0 - 0.25 * a)))
+    } else {
+        (-a).exp_m1()
+    }
+}
+
 /// Stribeck decay `exp(−(|v|/v_s)^δ)` ∈ (0, 1] for `speed = |v|`.
 ///
 /// `δ = 2` (the usual Gaussian shape) and `δ = 1` avoid `powf`; the exponential is skipped
-/// where it underflows to exactly 0 anyway.
+/// where it underflows to exactly 0 anyway, and is a polynomial for `|v| ≪ v_s`
+/// ([`exp_neg`]).
 #[inline]
 pub(crate) fn stribeck_decay(speed: Real, stribeck_velocity: Real, exponent: Real) -> Real {
     let r = speed / stribeck_velocity;
@@ -30,7 +62,7 @@ pub(crate) fn stribeck_decay(speed: Real, stribeck_velocity: Real, exponent: Rea
     } else {
         r.powf(exponent)
     };
-    if x > 745.2 { 0.0 } else { (-x).exp() }
+    exp_neg(x)
 }
 
 /// Exact solution of `ẋ = λ (target − x)` over a step with `a = λ h ≥ 0`:
@@ -44,7 +76,7 @@ pub(crate) fn exp_relax(x: Real, target: Real, a: Real) -> (Real, Real) {
         return (x, x);
     }
     // e^{−a} − 1 ∈ [−1, 0)
-    let em1 = (-a).exp_m1();
+    let em1 = exp_m1_neg(a);
     let end = x - (target - x) * em1;
     // 1 − (1 − e^{−a})/a: the weight of the target in the step mean.
     let w_mean = if a < 1e-4 {
@@ -155,4 +187,46 @@ pub(crate) fn validate_stribeck(stribeck_velocity: Real, exponent: Real) -> Resu
 /// Default Stribeck exponent δ = 2 (Canudas de Wit et al. 1995, the Gaussian shape of g(v)).
 pub(crate) fn default_stribeck_exponent() -> Real {
     2.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Distance of `a` from `b` in units of the spacing of doubles at `b`.
+    fn ulps(a: Real, b: Real) -> Real {
+        let spacing = Real::from_bits(b.abs().to_bits() + 1) - b.abs();
+        (a - b).abs() / spacing
+    }
+
+    /// The Taylor branches of `exp_neg` and `exp_m1_neg` against libm over their whole range
+    /// (a fixed pseudo-random sample, log-uniform from 1e-30 to 2⁻¹³, and the edges).
+    #[test]
+    fn small_argument_exponentials_match_libm() {
+        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as Real / (1u64 << 53) as Real
+        };
+        let (mut worst_exp, mut worst_m1): (Real, Real) = (0.0, 0.0);
+        let top = SMALL_ARGUMENT.log10();
+        let mut xs: Vec<Real> = (0..1_000_000)
+            .map(|_| 10.0_f64.powf(-30.0 + (top + 30.0) * next()))
+            .collect();
+        xs.extend([0.0, 1e-300, Real::from_bits(SMALL_ARGUMENT.to_bits() - 1)]);
+        for x in xs {
+            assert!(x < SMALL_ARGUMENT);
+            worst_exp = worst_exp.max(ulps(exp_neg(x), (-x).exp()));
+            worst_m1 = worst_m1.max(ulps(exp_m1_neg(x), (-x).exp_m1()));
+        }
+        assert!(worst_exp <= 2.0, "e^-x: {worst_exp} ulp");
+        assert!(worst_m1 <= 2.0, "e^-x - 1: {worst_m1} ulp");
+        // Continuity at the switch: both sides within 2 ulp of each other's formula.
+        let edge = SMALL_ARGUMENT;
+        assert_eq!(exp_neg(edge), (-edge).exp());
+        assert!(ulps(exp_neg(Real::from_bits(edge.to_bits() - 1)), (-edge).exp()) <= 2.0);
+        assert_eq!(exp_m1_neg(0.0), 0.0);
+    }
 }

@@ -49,6 +49,10 @@ pub struct Args {
     /// dispatch and batch measurements unless they match `dispatch` or `parallel`.
     #[arg(long)]
     pub only: Option<String>,
+    /// Run exactly this many servo cycles per repetition instead of `--seconds` (for
+    /// instruction counts under callgrind: the same work every time).
+    #[arg(long)]
+    pub cycles: Option<u64>,
 }
 
 /// Default commanded velocity [mm/s]: the long, slow experiments of issue 7 (0.001 mm/s).
@@ -159,11 +163,11 @@ pub fn case_trajectories(stage: &StageConfig, velocity_m_s: Real) -> Vec<Traject
     }
 }
 
-/// Servo steps a second of `step`, median of `reps` runs of `seconds_each` wall time, each
+/// Servo steps a second of `step`, median of `reps` runs of `budget` (wall time or cycles), each
 /// from a fresh start made by `make` (so every repetition simulates the same cycles).
 fn rate<T>(
     reps: u32,
-    seconds_each: Real,
+    budget: Budget,
     mut make: impl FnMut() -> T,
     mut step: impl FnMut(&mut T),
 ) -> Real {
@@ -177,18 +181,32 @@ fn rate<T>(
             let start = Instant::now();
             let mut steps = 0u64;
             loop {
-                for _ in 0..250 {
+                let chunk = match budget {
+                    Budget::Cycles(n) => n,
+                    Budget::Seconds(_) => 250,
+                };
+                for _ in 0..chunk {
                     step(&mut sim);
                 }
-                steps += 250;
+                steps += chunk;
                 let wall = start.elapsed().as_secs_f64();
-                if wall >= seconds_each {
-                    break steps as Real / wall;
+                match budget {
+                    Budget::Seconds(s) if wall < s => {}
+                    _ => break steps as Real / wall.max(1e-9),
                 }
             }
         })
         .collect();
     median(&mut rates)
+}
+
+/// How long each repetition runs.
+#[derive(Clone, Copy, Debug)]
+enum Budget {
+    /// At least this wall time [s].
+    Seconds(Real),
+    /// Exactly this many servo cycles.
+    Cycles(u64),
 }
 
 fn median(values: &mut [Real]) -> Real {
@@ -217,16 +235,35 @@ fn dispatch(
     single: &Path,
     velocity: Real,
     reps: u32,
-    each: Real,
+    each: Budget,
     say: &dyn Fn(String),
 ) -> Result<Real, Error> {
-    let stage = case_stage(single, "lugre", "dsdf")?;
+    let lugre = dispatch_case::<LuGre>(single, "lugre", velocity, reps, each, say)?;
+    // The same for Coulomb contacts (text output only): the cheapest loop, where a virtual
+    // call weighs most.
+    if !matches!(each, Budget::Cycles(_)) {
+        dispatch_case::<Coulomb>(single, "coulomb", velocity, reps, each, say)?;
+    }
+    Ok(lugre)
+}
+
+/// Stage-file time over monomorphized time of single_axis/`law`/dsdf without the stack;
+/// prints it with the virtual-call-per-substep figure.
+fn dispatch_case<L: FrictionLaw + Clone + serde::de::DeserializeOwned>(
+    single: &Path,
+    law: &str,
+    velocity: Real,
+    reps: u32,
+    each: Budget,
+    say: &dyn Fn(String),
+) -> Result<Real, Error> {
+    let stage = case_stage(single, law, "dsdf")?;
     let traj = case_trajectories(&stage, velocity).remove(0);
     let axis = &stage.axes[0];
-    let drive_law: LuGre =
-        concrete(&axis.friction).ok_or_else(|| bad("lugre case: drive law is not LuGre"))?;
+    let drive_law: L = concrete(&axis.friction)
+        .ok_or_else(|| bad(format!("{law} case: the drive law is not {law}")))?;
     let guide_law: Coulomb = concrete(&axis.guide_friction)
-        .ok_or_else(|| bad("lugre case: the guide law is not Coulomb"))?;
+        .ok_or_else(|| bad(format!("{law} case: the guide law is not Coulomb")))?;
     let engine_alone = rate(
         reps,
         each,
@@ -258,17 +295,14 @@ fn dispatch(
         },
         MonoAxis::step,
     );
-    let dispatch_overhead = mono / engine_alone;
+    let overhead = mono / engine_alone;
     say(format!(
-        "  dispatch (single_axis/lugre/dsdf, no stack): stage file {:.0} steps/s, \
-         monomorphized {:.0}, virtual call per substep {:.0}: overhead {:.3} (virtual {:.3})",
-        engine_alone,
-        mono,
-        virtual_calls,
-        dispatch_overhead,
+        "  dispatch (single_axis/{law}/dsdf, no stack): stage file {engine_alone:.0} steps/s, \
+         monomorphized {mono:.0}, virtual call per substep {virtual_calls:.0}: \
+         overhead {overhead:.3} (virtual calls {:.3})",
         mono / virtual_calls,
     ));
-    Ok(dispatch_overhead)
+    Ok(overhead)
 }
 
 /// `parallel_speedup` (module docs); prints the figures.
@@ -276,7 +310,7 @@ fn parallel(
     single: &Path,
     velocity: Real,
     reps: u32,
-    each: Real,
+    each: Budget,
     steps_per_s: Real,
     say: &dyn Fn(String),
 ) -> Result<Real, Error> {
@@ -287,7 +321,11 @@ fn parallel(
     // Enough members that every thread gets the same share; sized so the one-core batch
     // takes about `each` seconds.
     let members = 2 * threads;
-    let cycles = (each / per_step_s / members as Real).max(100.0);
+    let seconds = match each {
+        Budget::Seconds(s) => s,
+        Budget::Cycles(n) => n as Real * per_step_s,
+    };
+    let cycles = (seconds / per_step_s / members as Real).max(100.0);
     let specs: Vec<RunSpec> = (0..members)
         .map(|i| RunSpec {
             trajectories: traj.clone(),
@@ -325,7 +363,10 @@ pub fn run(args: Args) -> Result<(), Error> {
         )));
     }
     let reps = args.repetitions.max(1);
-    let each = args.seconds / Real::from(reps);
+    let each = match args.cycles {
+        Some(n) => Budget::Cycles(n.max(1)),
+        None => Budget::Seconds(args.seconds / Real::from(reps)),
+    };
     let velocity = args.velocity_mm_s * 1e-3;
     let dir = stages_dir(&args.stages);
     let single = dir.join("piline-single-axis.toml");
@@ -341,6 +382,16 @@ pub fn run(args: Args) -> Result<(), Error> {
     ));
 
     let wanted = |name: &str| args.only.as_deref().is_none_or(|p| name.starts_with(p));
+    // Warm the machine up first (the first case otherwise runs 30 % slow here: clock ramp,
+    // page faults of a fresh process), unless counting instructions.
+    if args.cycles.is_none() {
+        let stage = case_stage(&single, "coulomb", "dsdf")?;
+        let mut engine = Engine::without_stack(&stage, case_trajectories(&stage, velocity), 0);
+        let start = Instant::now();
+        while start.elapsed().as_secs_f64() < 0.3 {
+            engine.step(&mut ());
+        }
+    }
     let mut cases = Vec::new();
     for law in LAWS {
         for drive in DRIVES {
