@@ -9,6 +9,7 @@
 #![warn(missing_docs)]
 
 mod contact;
+mod lanes;
 mod modes;
 mod resonant_plate;
 mod rocking;

@@ -126,7 +126,7 @@ impl Cx {
     /// `|z|` as `√(re² + im²)`: within 3 ulp of [`Cx::abs`] (`hypot`, a libm call several
     /// times dearer) for every value a force takes (no overflow below 1e150 N); for the
     /// per-substep envelopes (issue 7; `modulus_within_three_ulp_of_hypot` test).
-    #[inline]
+    #[cfg(test)]
     pub fn modulus(self) -> Real {
         (self.re * self.re + self.im * self.im).sqrt()
     }
@@ -318,6 +318,8 @@ pub(crate) struct Oscillator {
     /// +1 for electrode A (forward), −1 for electrode B.
     sign: Real,
     decaying: bool,
+    /// The slot it belongs to (its rows of the substep tables).
+    slot: usize,
 }
 
 /// Tip displacement-like sums of the live tones for the tip-contact model [N, N/s]
@@ -337,12 +339,14 @@ pub(crate) struct TipSums {
 /// Number of envelope slots: two electrodes × [`MAX_TONES`].
 pub(crate) const SLOTS: usize = 2 * MAX_TONES;
 
-/// The mode resonators of one motor (fixed capacity, no allocation).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The mode resonators of one motor (fixed capacity; the substep tables are sized once
+/// for the clock's substep count, so a servo cycle allocates nothing).
+#[derive(Clone, Debug, PartialEq)]
 pub(crate) struct ModeBank {
     slots: [Slot; SLOTS],
     osc: [Oscillator; SLOTS],
     live: usize,
+    grid: Grid,
 }
 
 impl Default for ModeBank {
@@ -351,7 +355,74 @@ impl Default for ModeBank {
             slots: [Slot::default(); SLOTS],
             osc: [Oscillator::default(); SLOTS],
             live: 0,
+            grid: Grid::default(),
         }
+    }
+}
+
+/// Substeps between exact re-anchorings of a rotation table (the recurrence in between
+/// adds at most this many roundings).
+const TABLE_ANCHOR: usize = 16;
+
+/// The substep grid of one cycle, for the lumped contact ([`ModeBank::grid_sums`]).
+///
+/// Slot `s`'s tables are the powers `r^j = e^{iω_d h j}` and `s^j = e^{(λ + iω_d) h j}`,
+/// `j = 0..n`, of its per-substep factors, kept while the factors are (the tone's
+/// frequency, the mode and the clock do not change), so a cycle evaluates every
+/// oscillator as `p_j = U_0 r^j + V_0 s^j`: independent across `j`, no recurrence,
+/// vectorizable. Layout: structure of arrays.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Grid {
+    /// Substeps per cycle the buffers are sized for.
+    n: usize,
+    /// Per slot: `[Re r^j; Im r^j; Re s^j; Im s^j]`, each `n` long.
+    tables: Vec<Real>,
+    /// Whether slot `s`'s rows hold the powers of its current factors.
+    table_ok: [bool; SLOTS],
+    /// Per group (electrode A's tangential sum, electrode B's, the normal sum): Re and Im.
+    sums: [Vec<Real>; 6],
+}
+
+impl Grid {
+    fn resize(&mut self, n: usize) {
+        if self.n != n {
+            self.n = n;
+            self.tables = vec![0.0; 4 * n * SLOTS];
+            self.table_ok = [false; SLOTS];
+            for v in &mut self.sums {
+                *v = vec![0.0; n];
+            }
+        }
+    }
+
+    /// Fills `re[j] + i im[j] = e^{μ j}`, exact (libm) every [`TABLE_ANCHOR`] entries and by
+    /// the recurrence `× e^{μ}` in between.
+    fn powers(mu: Cx, re: &mut [Real], im: &mut [Real]) {
+        let step = mu.exp();
+        let mut z = Cx::ONE;
+        for (j, (r, i)) in re.iter_mut().zip(im.iter_mut()).enumerate() {
+            if j % TABLE_ANCHOR == 0 {
+                z = mu.scale(j as Real).exp();
+            }
+            *r = z.re;
+            *i = z.im;
+            z = z.mul(step);
+        }
+    }
+
+    /// Makes slot `slot`'s rows hold the powers of `f`.
+    fn ensure_table(&mut self, slot: usize, f: &Factors, omega: Real) {
+        if self.table_ok[slot] {
+            return;
+        }
+        let n = self.n;
+        let rows = &mut self.tables[4 * n * slot..4 * n * (slot + 1)];
+        let (r, rest) = rows.split_at_mut(2 * n);
+        let (rr, ri) = r.split_at_mut(n);
+        let (sr, si) = rest.split_at_mut(n);
+        Self::powers(Cx::new(0.0, omega * f.h), rr, ri);
+        Self::powers(f.lambda.add(Cx::new(0.0, omega)).scale(f.h), sr, si);
+        self.table_ok[slot] = true;
     }
 }
 
@@ -438,6 +509,7 @@ impl ModeBank {
                     .matches(h, offset, period, slot.tone.frequency_hz, mode)
                 {
                     slot.factors = Factors::new(h, offset, period, slot.tone.frequency_hz, *mode);
+                    self.grid.table_ok[bank * MAX_TONES + index] = false;
                 }
                 let f = &slot.factors;
                 let omega = TAU * slot.tone.frequency_hz;
@@ -470,8 +542,98 @@ impl ModeBank {
                     cy: slot.tone.mode.cy,
                     sign,
                     decaying,
+                    slot: bank * MAX_TONES + index,
                 };
                 self.live += 1;
+            }
+        }
+    }
+
+    /// Sizes the substep tables for `n` substeps a cycle (allocates only when `n` changes).
+    pub fn size_grid(&mut self, n: usize) {
+        self.grid.resize(n);
+    }
+
+    /// The lumped-model readings at every substep of the cycle begun by
+    /// [`ModeBank::begin_cycle`] (the grid of [`ModeBank::size_grid`]): into `wa[j]`, `wb[j]`,
+    /// `wy[j]` either the carrier envelopes `|Σ c_x p|` (electrode A's tones), the same for
+    /// electrode B and `|Σ c_y p|` (`envelopes`, as [`ModeBank::lumped_envelopes`]) or the
+    /// instantaneous sums `Im Σ …` (as [`ModeBank::lumped`]). Equal to the per-substep
+    /// recurrence within its rounding (`grid_matches_the_recurrence` test), but every
+    /// substep independent of the others: the loops vectorize.
+    pub fn grid_sums(
+        &mut self,
+        envelopes: bool,
+        wa: &mut [Real],
+        wb: &mut [Real],
+        wy: &mut [Real],
+    ) {
+        let n = self.grid.n;
+        assert!(
+            wa.len() == n && wb.len() == n && wy.len() == n,
+            "grid not sized for the cycle"
+        );
+        let mut used = [false; 3];
+        for k in 0..self.live {
+            let o = self.osc[k];
+            let f = self.slots[o.slot].factors;
+            self.grid.ensure_table(o.slot, &f, o.omega);
+        }
+        let Grid { tables, sums, .. } = &mut self.grid;
+        let [ar, ai, br, bi, yr, yi] = sums;
+        for o in &self.osc[..self.live] {
+            let rows = &tables[4 * n * o.slot..4 * n * (o.slot + 1)];
+            let (rr, rest) = rows.split_at(n);
+            let (ri, rest) = rest.split_at(n);
+            let (sr, si) = rest.split_at(n);
+            let (gr, gi, g) = if o.sign > 0.0 {
+                (&mut *ar, &mut *ai, 0)
+            } else {
+                (&mut *br, &mut *bi, 1)
+            };
+            // The group sums take c·p; a group's first oscillator writes, the rest add.
+            accumulate(
+                gr,
+                gi,
+                rr,
+                ri,
+                sr,
+                si,
+                o.u.scale(o.cx),
+                o.v.scale(o.cx),
+                o.decaying,
+                used[g],
+            );
+            used[g] = true;
+            if o.cy != 0.0 {
+                accumulate(
+                    yr,
+                    yi,
+                    rr,
+                    ri,
+                    sr,
+                    si,
+                    o.u.scale(o.cy),
+                    o.v.scale(o.cy),
+                    o.decaying,
+                    used[2],
+                );
+                used[2] = true;
+            }
+        }
+        for (out, (re, im), u) in [
+            (wa, (&ar[..], &ai[..]), used[0]),
+            (wb, (&br[..], &bi[..]), used[1]),
+            (wy, (&yr[..], &yi[..]), used[2]),
+        ] {
+            if !u {
+                out.fill(0.0);
+            } else if envelopes {
+                for ((w, r), i) in out.iter_mut().zip(re).zip(im) {
+                    *w = (r * r + i * i).sqrt();
+                }
+            } else {
+                out.copy_from_slice(im);
             }
         }
     }
@@ -487,9 +649,10 @@ impl ModeBank {
         }
     }
 
-    /// Lumped-model sums at the current grid point: `(w_x of electrode A, w_x of electrode B,
+    /// Lumped-model sums at the current grid point (the per-substep reference of
+    /// [`ModeBank::grid_sums`]): `(w_x of electrode A, w_x of electrode B,
     /// w_y)` [N] (MODEL.md §2; the tangential parts unsigned, per electrode).
-    #[inline]
+    #[cfg(test)]
     pub fn lumped(&self) -> (Real, Real, Real) {
         let (mut wx_a, mut wx_b, mut wy) = (0.0, 0.0, 0.0);
         for o in &self.osc[..self.live] {
@@ -504,11 +667,12 @@ impl ModeBank {
         (wx_a, wx_b, wy)
     }
 
-    /// Carrier envelopes at the current grid point: `|Σ c_x p|` of the tones on electrode A,
+    /// Carrier envelopes at the current grid point (the per-substep reference of
+    /// [`ModeBank::grid_sums`]): `|Σ c_x p|` of the tones on electrode A,
     /// the same on electrode B, and `|Σ c_y p|`, where `p` is each mode's rotating phasor.
     /// The modulus of the sum is the instantaneous envelope of the superposed tones (it beats
     /// at f2 − f1 for DSDF); the mean of a half-wave-rectified carrier of envelope E is E/π.
-    #[inline]
+    #[cfg(test)]
     pub fn lumped_envelopes(&self) -> (Real, Real, Real) {
         let (mut za, mut zb, mut zy) = (Cx::new(0.0, 0.0), Cx::new(0.0, 0.0), Cx::new(0.0, 0.0));
         for o in &self.osc[..self.live] {
@@ -543,6 +707,52 @@ impl ModeBank {
     }
 }
 
+/// `g += u·r^j + v·s^j` over the grid (`g = …` when `!add`), complex, as structure of arrays;
+/// the `v` part only for a decaying mode.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn accumulate(
+    gr: &mut [Real],
+    gi: &mut [Real],
+    rr: &[Real],
+    ri: &[Real],
+    sr: &[Real],
+    si: &[Real],
+    u: Cx,
+    v: Cx,
+    decaying: bool,
+    add: bool,
+) {
+    let n = gr.len();
+    let (gi, rr, ri, sr, si) = (&mut gi[..n], &rr[..n], &ri[..n], &sr[..n], &si[..n]);
+    match (decaying, add) {
+        (true, true) => {
+            for j in 0..n {
+                gr[j] += (u.re * rr[j] - u.im * ri[j]) + (v.re * sr[j] - v.im * si[j]);
+                gi[j] += (u.re * ri[j] + u.im * rr[j]) + (v.re * si[j] + v.im * sr[j]);
+            }
+        }
+        (true, false) => {
+            for j in 0..n {
+                gr[j] = (u.re * rr[j] - u.im * ri[j]) + (v.re * sr[j] - v.im * si[j]);
+                gi[j] = (u.re * ri[j] + u.im * rr[j]) + (v.re * si[j] + v.im * sr[j]);
+            }
+        }
+        (false, true) => {
+            for j in 0..n {
+                gr[j] += u.re * rr[j] - u.im * ri[j];
+                gi[j] += u.re * ri[j] + u.im * rr[j];
+            }
+        }
+        (false, false) => {
+            for j in 0..n {
+                gr[j] = u.re * rr[j] - u.im * ri[j];
+                gi[j] = u.re * ri[j] + u.im * rr[j];
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -566,5 +776,69 @@ mod tests {
             worst = worst.max((m - h).abs() / (Real::EPSILON * h));
         }
         assert!(worst <= 3.0, "worst difference {worst} ulp");
+    }
+
+    /// The grid evaluation against the per-substep recurrence it replaced, over cycles of a
+    /// DSDF-like waveform (two tones, one detuned mode, Q = 200 building up, then an
+    /// electrode switch so both electrodes ring): within 1e-12 of the amplitude.
+    #[test]
+    fn grid_matches_the_recurrence() {
+        use resodrive_core::{Electrode, ModeDirection, Tone, Waveform};
+        let n = 256;
+        let period = 1.0 / 20e3;
+        let h = period / n as Real;
+        let modes = Modes {
+            oblique: ModeResonance {
+                resonance_hz: Some(156.5e3),
+                q: 200.0,
+            },
+            tangential: ModeResonance {
+                resonance_hz: None,
+                q: 120.0,
+            },
+        };
+        let mut bank = ModeBank::default();
+        bank.size_grid(n);
+        let (mut wa, mut wb, mut wy) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut worst: Real = 0.0;
+        for cycle in 0..40 {
+            let mut w = Waveform::silent();
+            w.electrode = if cycle < 25 {
+                Electrode::Forward
+            } else {
+                Electrode::Reverse
+            };
+            w.push(Tone {
+                amplitude_n: 10.0 + (cycle as Real * 0.3).sin(),
+                frequency_hz: 156e3,
+                phase_rad: 0.2,
+                mode: ModeDirection { cx: 0.6, cy: 0.8 },
+            });
+            w.push(Tone {
+                amplitude_n: 4.0,
+                frequency_hz: 156e3 + 20e3,
+                phase_rad: -1.0,
+                mode: ModeDirection { cx: 1.0, cy: 0.0 },
+            });
+            let t0 = cycle as Real * period;
+            for envelopes in [true, false] {
+                bank.begin_cycle(&w, &modes, t0, h, period, 0.5 * h);
+                let mut reference = bank.clone();
+                bank.grid_sums(envelopes, &mut wa, &mut wb, &mut wy);
+                for j in 0..n {
+                    let (a, b, y) = if envelopes {
+                        reference.lumped_envelopes()
+                    } else {
+                        reference.lumped()
+                    };
+                    reference.advance();
+                    for (got, want) in [(wa[j], a), (wb[j], b), (wy[j], y)] {
+                        worst = worst.max((got - want).abs());
+                    }
+                }
+            }
+        }
+        assert!(worst < 1e-12 * 15.0, "worst difference {worst} N");
+        assert!(worst > 0.0, "the two evaluations are not independent");
     }
 }

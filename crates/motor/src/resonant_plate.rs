@@ -42,8 +42,9 @@
 //! moves forward. ψ > 0 reverses the thrust; ψ = 0 (a straight oblique line) gives none.
 
 use crate::contact::{NormalContact, TipBody};
+use crate::lanes;
 use crate::modes::{Cx, ModeBank, Modes};
-use crate::rocking::{RockingState, RockingZoh};
+use crate::rocking::{RockingCycle, RockingState, RockingZoh};
 use crate::texture::{Texture, TextureCursor};
 use crate::{Contacts, CycleInput, CycleOutput, Figure, MotorModel, Slider, SubstepProbe};
 use resodrive_core::{AxisState, Electrode, ParamError, Real, ServoClock, SubstepFrame, Waveform};
@@ -192,6 +193,10 @@ struct PlateState {
     modes: ModeBank,
     rocking: RockingState,
     zoh: RockingZoh,
+    /// The rocking ZOH over a whole cycle (lumped contact).
+    cycle: RockingCycle,
+    /// Per-substep buffers of the lumped contact.
+    grid: LumpedGrid,
     body: Option<TipBody>,
     texture: Texture,
     /// Guide friction of the last substep (tip contact: the drive law's estimate) [N].
@@ -228,6 +233,29 @@ impl Default for ResonantPlate {
             contact_damping_n_s_per_m: 1.0,
             body_damping_ratio: 0.1,
             state: PlateState::default(),
+        }
+    }
+}
+
+/// Per-substep buffers of the lumped contact (sized once for the substep count).
+#[derive(Clone, Debug, Default, PartialEq)]
+struct LumpedGrid {
+    /// Electrode A's reading, then the tangential force F_acx [N].
+    wa: Vec<Real>,
+    /// Electrode B's reading [N].
+    wb: Vec<Real>,
+    /// The normal reading, then the normal load N [N].
+    wy: Vec<Real>,
+    /// Moment on the vibrator [N m].
+    moment: Vec<Real>,
+}
+
+impl LumpedGrid {
+    fn resize(&mut self, n: usize) {
+        if self.wa.len() != n {
+            for v in [&mut self.wa, &mut self.wb, &mut self.wy, &mut self.moment] {
+                *v = vec![0.0; n];
+            }
         }
     }
 }
@@ -327,7 +355,7 @@ impl ResonantPlate {
     }
 
     /// Everything that depends on the clock, computed when the substep changes.
-    fn prepare(&mut self, h: Real) {
+    fn prepare(&mut self, h: Real, n: usize) {
         if !self.state.ready {
             self.reset(0);
         }
@@ -338,6 +366,12 @@ impl ResonantPlate {
                 self.moment_of_inertia_kg_m2(),
                 h,
             );
+        }
+        if self.contact == ContactKind::Lumped {
+            if !self.state.cycle.matches(&self.state.zoh, n) {
+                self.state.cycle = RockingCycle::new(self.state.zoh, n);
+            }
+            self.state.modes.size_grid(n);
         }
         if self.contact == ContactKind::Tip && self.state.body.is_none() {
             self.state.body = Some(self.normal_contact().rest());
@@ -368,35 +402,73 @@ impl ResonantPlate {
         let varies = self.texture_amplitude != 0.0 || self.scatter != 0.0;
         let asym = self.direction_asymmetry;
         let want = WANT;
-        let st = &mut self.state;
+        let PlateState {
+            modes,
+            rocking,
+            zoh,
+            cycle,
+            grid,
+            texture,
+            ..
+        } = &mut self.state;
+        grid.resize(n);
+        let LumpedGrid {
+            wa: force,
+            wb,
+            wy: normal,
+            moment,
+        } = grid;
+        // 1. The modes at every substep (independent of the slider in the lumped model):
+        // then wa becomes F_acx and wy the normal load N, in place.
+        modes.grid_sums(reading == NormalLoad::Averaged, force, wb, normal);
+        let (force, wb, normal) = (&mut force[..n], &wb[..n], &mut normal[..n]);
+        match reading {
+            // Carrier means of the rectified push and load: envelope/π each (eqs. 2, 6
+            // averaged over one 156 kHz period).
+            NormalLoad::Averaged => {
+                for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
+                    *f = (*f - b) * FRAC_1_PI;
+                    *w = (press - *w * FRAC_1_PI).max(0.0);
+                }
+            }
+            NormalLoad::Signed => {
+                for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
+                    *f -= b;
+                    *w = (press - *w).max(0.0);
+                }
+            }
+            NormalLoad::Rectified => {
+                for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
+                    *f = f.max(0.0) - b.max(0.0);
+                    *w = (press - w.max(0.0)).max(0.0);
+                }
+            }
+            // The pusher touches the slider only while it pushes (w_y ≥ 0; at rest it
+            // presses and self-locks); between pushes it is lifted off and the slider
+            // coasts on its guide.
+            NormalLoad::Gated => {
+                for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
+                    if *w >= 0.0 {
+                        *f = f.max(0.0) - b.max(0.0);
+                        *w = (press - *w).max(0.0);
+                    } else {
+                        *f = 0.0;
+                        *w = 0.0;
+                    }
+                }
+            }
+        }
+        let mut sums = Sums {
+            drive: lanes::sum(force),
+            normal: lanes::sum(normal),
+            ..Sums::default()
+        };
+        // 2. The slider, substep by substep (the only serial chain).
+        let moment = &mut moment[..n];
+        let mut shown = *rocking;
         let mut cursor = TextureCursor::default();
-        let mut sums = Sums::default();
         for j in 0..n {
-            let (wx_a, wx_b, wy) = if reading == NormalLoad::Averaged {
-                st.modes.lumped_envelopes()
-            } else {
-                st.modes.lumped()
-            };
-            st.modes.advance();
-            let (f_acx, normal) = match reading {
-                // Carrier means of the rectified push and load: envelope/π each (eqs. 2, 6
-                // averaged over one 156 kHz period).
-                NormalLoad::Averaged => {
-                    ((wx_a - wx_b) * FRAC_1_PI, (press - wy * FRAC_1_PI).max(0.0))
-                }
-                NormalLoad::Signed => (wx_a - wx_b, (press - wy).max(0.0)),
-                NormalLoad::Rectified => (
-                    wx_a.max(0.0) - wx_b.max(0.0),
-                    (press - wy.max(0.0)).max(0.0),
-                ),
-                // The pusher touches the slider only while it pushes (w_y ≥ 0; at rest it
-                // presses and self-locks); between pushes it is lifted off and the slider
-                // coasts on its guide.
-                NormalLoad::Gated if wy >= 0.0 => {
-                    (wx_a.max(0.0) - wx_b.max(0.0), (press - wy).max(0.0))
-                }
-                NormalLoad::Gated => (0.0, 0.0),
-            };
+            let (f_acx, load) = (force[j], normal[j]);
             let v = state.velocity_m_s;
             let push = f_acx + input.external_force_n;
             let dir = if v != 0.0 { v } else { push };
@@ -408,31 +480,30 @@ impl ResonantPlate {
                 1.0
             };
             if varies {
-                factor *=
-                    (1.0 + st.texture.variation_cached(&mut cursor, state.position_m)).max(0.0);
+                factor *= (1.0 + texture.variation_cached(&mut cursor, state.position_m)).max(0.0);
             }
-            let step = slider.step(state, f_acx, normal * factor, &mut *drive, &mut *guide, h);
-            let tip_force = f_acx - step.friction_n;
-            st.zoh.step(&mut st.rocking, tip_force * lever);
-            sums.drive += f_acx;
-            sums.normal += normal;
+            let step = slider.step(state, f_acx, load * factor, &mut *drive, &mut *guide, h);
+            moment[j] = (f_acx - step.friction_n) * lever;
             sums.friction += step.friction_n;
             sums.guide += step.guide_friction_n;
-            sums.tip_force += tip_force;
             if want {
+                zoh.step(&mut shown, moment[j]);
                 probe.substep(&SubstepFrame {
                     t_s: t0 + (j + 1) as Real * h,
                     position_m: state.position_m,
                     velocity_m_s: state.velocity_m_s,
                     acceleration_m_s2: step.acceleration_m_s2,
                     drive_force_n: f_acx,
-                    normal_load_n: normal,
+                    normal_load_n: load,
                     friction_n: step.friction_n,
                     guide_friction_n: step.guide_friction_n,
-                    vibrator_angle_rad: st.rocking.angle_rad,
+                    vibrator_angle_rad: shown.angle_rad,
                 });
             }
         }
+        // 3. The rocking (eqs. 11–16) over the whole cycle under the substep moments.
+        cycle.advance(rocking, moment);
+        sums.tip_force = sums.drive - sums.friction;
         sums
     }
 
@@ -623,7 +694,7 @@ impl ResonantPlate {
         let h = input.clock.substep_s();
         let period = input.clock.servo_period_s();
         let t0 = input.clock.cycle_start_s(input.cycle);
-        self.prepare(h);
+        self.prepare(h, n as usize);
         // Lumped: forces at substep midpoints (held over the substep); tip: kinematics at
         // substep boundaries (the slip frame needs u̇_x there).
         let offset = match self.contact {

@@ -59,6 +59,80 @@ impl RockingZoh {
     }
 }
 
+/// The ZOH over a whole servo cycle of `n` substeps as one linear map:
+/// `x_n = Φⁿ x_0 + Σ_j Φ^{n−1−j} Γ M_j` (the same recurrence as `n` calls of
+/// [`RockingZoh::step`], summed in another order: equal within rounding, and independent
+/// across substeps, so it vectorizes where the step-by-step chain cannot).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct RockingCycle {
+    /// The substep map it was built from.
+    zoh: RockingZoh,
+    /// Substeps a cycle.
+    n: usize,
+    /// Φⁿ.
+    phi_n: [[Real; 2]; 2],
+    /// Angle row of `Φ^{n−1−j} Γ` [rad/(N m)], `j = 0..n`.
+    to_angle: Vec<Real>,
+    /// Rate row of `Φ^{n−1−j} Γ` [rad/(s N m)].
+    to_rate: Vec<Real>,
+}
+
+impl RockingCycle {
+    /// The cycle map of `n` steps of `zoh`.
+    pub fn new(zoh: RockingZoh, n: usize) -> Self {
+        let mut to_angle = vec![0.0; n];
+        let mut to_rate = vec![0.0; n];
+        let mut k = zoh.gamma;
+        let mut p = [[1.0, 0.0], [0.0, 1.0]];
+        for j in (0..n).rev() {
+            to_angle[j] = k[0];
+            to_rate[j] = k[1];
+            k = mat_vec(&zoh.phi, k);
+            p = mat_mul2(&zoh.phi, &p);
+        }
+        Self {
+            zoh,
+            n,
+            phi_n: p,
+            to_angle,
+            to_rate,
+        }
+    }
+
+    /// Whether this is the map of `n` steps of `zoh`.
+    pub fn matches(&self, zoh: &RockingZoh, n: usize) -> bool {
+        self.n == n && self.zoh == *zoh
+    }
+
+    /// Advances `state` over the cycle under the substep moments `moments` [N m] (`n` of them).
+    pub fn advance(&self, state: &mut RockingState, moments: &[Real]) {
+        let (th, om) = (state.angle_rad, state.rate_rad_s);
+        let p = &self.phi_n;
+        state.angle_rad = p[0][0] * th + p[0][1] * om + crate::lanes::dot(&self.to_angle, moments);
+        state.rate_rad_s = p[1][0] * th + p[1][1] * om + crate::lanes::dot(&self.to_rate, moments);
+    }
+}
+
+fn mat_mul2(a: &[[Real; 2]; 2], b: &[[Real; 2]; 2]) -> [[Real; 2]; 2] {
+    [
+        [
+            a[0][0] * b[0][0] + a[0][1] * b[1][0],
+            a[0][0] * b[0][1] + a[0][1] * b[1][1],
+        ],
+        [
+            a[1][0] * b[0][0] + a[1][1] * b[1][0],
+            a[1][0] * b[0][1] + a[1][1] * b[1][1],
+        ],
+    ]
+}
+
+fn mat_vec(m: &[[Real; 2]; 2], x: [Real; 2]) -> [Real; 2] {
+    [
+        m[0][0] * x[0] + m[0][1] * x[1],
+        m[1][0] * x[0] + m[1][1] * x[1],
+    ]
+}
+
 type M3 = [[Real; 3]; 3];
 
 fn mat_mul(a: &M3, b: &M3) -> M3 {
@@ -125,5 +199,37 @@ mod tests {
         );
         let expect_rate = -0.5 * 2.0 * (2.0 * h).sin();
         assert!((s.rate_rad_s - expect_rate).abs() < 1e-14);
+    }
+
+    /// The cycle map against `n` substep steps, for a damped oscillator under a varying
+    /// moment: the same state within rounding (both are the same linear recurrence).
+    #[test]
+    fn cycle_map_equals_the_steps() {
+        let zoh = RockingZoh::new(3.0e3, 0.02, 1.5e-7, 1.0 / (20e3 * 256.0));
+        for n in [1, 3, 7, 256] {
+            let cycle = RockingCycle::new(zoh, n);
+            let moments: Vec<Real> = (0..n)
+                .map(|j| 1e-3 * (0.37 * j as Real).sin() - 2e-4)
+                .collect();
+            let start = RockingState {
+                angle_rad: 2e-6,
+                rate_rad_s: -3e-3,
+            };
+            let (mut stepped, mut mapped) = (start, start);
+            for &m in &moments {
+                zoh.step(&mut stepped, m);
+            }
+            cycle.advance(&mut mapped, &moments);
+            let scale_a = stepped.angle_rad.abs().max(1e-12);
+            let scale_r = stepped.rate_rad_s.abs().max(1e-9);
+            assert!(
+                (mapped.angle_rad - stepped.angle_rad).abs() < 1e-12 * scale_a,
+                "n {n}: {mapped:?} vs {stepped:?}"
+            );
+            assert!(
+                (mapped.rate_rad_s - stepped.rate_rad_s).abs() < 1e-12 * scale_r,
+                "n {n}: {mapped:?} vs {stepped:?}"
+            );
+        }
     }
 }
