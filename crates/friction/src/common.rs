@@ -5,7 +5,7 @@ use crate::{ContactInput, ContactOutput};
 use resodrive_core::{ParamError, Real};
 
 /// Sign with `sgn(0) = 0` (unlike `f64::signum`, which gives ±1 at ±0).
-#[inline]
+#[inline(always)]
 pub(crate) fn sgn(v: Real) -> Real {
     if v > 0.0 {
         1.0
@@ -24,12 +24,26 @@ pub(crate) fn sgn(v: Real) -> Real {
 /// (|v| ≪ v_s) and the bristle relaxation of one substep (σ0|v|h/g ≪ 1) live down here.
 pub(crate) const SMALL_ARGUMENT: Real = 1.0 / 8192.0;
 
+/// Upper end of [`exp_neg`]'s second polynomial: 2⁻⁶.
+pub(crate) const MEDIUM_ARGUMENT: Real = 1.0 / 64.0;
+
 /// `e^{−x}` for `x ≥ 0` (0 where it underflows), through its cubic Taylor polynomial below
-/// [`SMALL_ARGUMENT`].
-#[inline]
+/// [`SMALL_ARGUMENT`] (Estrin's form `(1 − x) + x²(1/2 − x/6)`: two dependent levels
+/// instead of Horner's three).
+///
+/// Up to [`MEDIUM_ARGUMENT`] a degree-8 Taylor polynomial (Estrin, three levels; the first
+/// term left out, x⁹/9!, is under 2⁻⁶³ there): sliding at a few v_s/10 in a Stribeck law
+/// otherwise pays a libm call on the velocity chain of every substep.
+#[inline(always)]
 pub(crate) fn exp_neg(x: Real) -> Real {
     if x < SMALL_ARGUMENT {
-        1.0 - x * (1.0 - 0.5 * x * (1.0 - x * (1.0 / 3.0)))
+        (1.0 - x) + (x * x) * (0.5 - x * (1.0 / 6.0))
+    } else if x < MEDIUM_ARGUMENT {
+        let x2 = x * x;
+        let x4 = x2 * x2;
+        let low = ((1.0 - x) + x2 * (0.5 - x * (1.0 / 6.0)))
+            + x4 * ((1.0 / 24.0 - x * (1.0 / 120.0)) + x2 * (1.0 / 720.0 - x * (1.0 / 5040.0)));
+        low + (x4 * x4) * (1.0 / 40320.0)
     } else if x > 745.2 {
         0.0
     } else {
@@ -37,11 +51,25 @@ pub(crate) fn exp_neg(x: Real) -> Real {
     }
 }
 
-/// `e^{−a} − 1` for `a ≥ 0`, through its quartic Taylor polynomial below [`SMALL_ARGUMENT`].
-#[inline]
+/// `φ(a) = (1 − e^{−a})/a` for `0 ≤ a <` [`SMALL_ARGUMENT`], from its Taylor polynomial
+/// `1 − a/2 + a²/6 − a³/24` (the first term left out, a⁴/120, is under 2⁻⁵⁹).
+#[inline(always)]
+pub(crate) fn relax_phi_small(a: Real) -> Real {
+    (1.0 - 0.5 * a) + (a * a) * (1.0 / 6.0 - a * (1.0 / 24.0))
+}
+
+/// `ψ(a) = (1 − φ(a))/a`, the weight of the target in the step mean over `a`, for
+/// `0 ≤ a <` [`SMALL_ARGUMENT`]: `1/2 − a/6 + a²/24 − a³/120`.
+#[inline(always)]
+pub(crate) fn relax_psi_small(a: Real) -> Real {
+    (0.5 - a * (1.0 / 6.0)) + (a * a) * (1.0 / 24.0 - a * (1.0 / 120.0))
+}
+
+/// `e^{−a} − 1` for `a ≥ 0`: `−a·φ(a)` below [`SMALL_ARGUMENT`] ([`relax_phi_small`]).
+#[inline(always)]
 pub(crate) fn exp_m1_neg(a: Real) -> Real {
     if a < SMALL_ARGUMENT {
-        -a * (1.0 - 0.5 * a * (1.0 - a * (1.0 / 3.0) * (1.0 - 0.25 * a)))
+        -a * relax_phi_small(a)
     } else {
         (-a).exp_m1()
     }
@@ -52,9 +80,10 @@ pub(crate) fn exp_m1_neg(a: Real) -> Real {
 /// `δ = 2` (the usual Gaussian shape) and `δ = 1` avoid `powf`; the exponential is skipped
 /// where it underflows to exactly 0 anyway, and is a polynomial for `|v| ≪ v_s`
 /// ([`exp_neg`]).
-#[inline]
+#[inline(always)]
 pub(crate) fn stribeck_decay(speed: Real, stribeck_velocity: Real, exponent: Real) -> Real {
-    let r = speed / stribeck_velocity;
+    // A reciprocal the caller's loop hoists (within an ulp of the division).
+    let r = speed * (1.0 / stribeck_velocity);
     let x = if exponent == 2.0 {
         r * r
     } else if exponent == 1.0 {
@@ -70,7 +99,7 @@ pub(crate) fn stribeck_decay(speed: Real, stribeck_velocity: Real, exponent: Rea
 ///
 /// Written as `x + (target − x)·(…)` so that small `a` loses no digits; `a = ∞` gives the
 /// target for both.
-#[inline]
+#[inline(always)]
 pub(crate) fn exp_relax(x: Real, target: Real, a: Real) -> (Real, Real) {
     if !(a > 0.0) {
         return (x, x);
@@ -79,8 +108,8 @@ pub(crate) fn exp_relax(x: Real, target: Real, a: Real) -> (Real, Real) {
     let em1 = exp_m1_neg(a);
     let end = x - (target - x) * em1;
     // 1 − (1 − e^{−a})/a: the weight of the target in the step mean.
-    let w_mean = if a < 1e-4 {
-        a * (0.5 - a * (1.0 / 6.0 - a / 24.0))
+    let w_mean = if a < SMALL_ARGUMENT {
+        a * relax_psi_small(a)
     } else {
         1.0 + em1 / a
     };
@@ -88,7 +117,7 @@ pub(crate) fn exp_relax(x: Real, target: Real, a: Real) -> (Real, Real) {
 }
 
 /// Limits `|x| ≤ bound` without panicking on NaN (unlike `f64::clamp`).
-#[inline]
+#[inline(always)]
 pub(crate) fn limit(x: Real, bound: Real) -> Real {
     if x > bound {
         bound
@@ -114,7 +143,7 @@ pub(crate) fn limit(x: Real, bound: Real) -> Real {
 ///
 ///   So stick means `v = 0` exactly (no velocity band) and nothing chatters: a reversal
 ///   needs an applied force beyond the static level.
-#[inline]
+#[inline(always)]
 pub(crate) fn karnopp_step(
     input: &ContactInput,
     f_static: Real,
@@ -136,7 +165,9 @@ pub(crate) fn karnopp_step(
         };
     }
     let friction = sliding(v);
-    let v_next = v + (applied - friction) * input.dt_s / input.mass_kg;
+    // `dt/m` is a constant of the run: one division the compiler hoists out of a substep loop
+    // (the slider's own update is written the same way, so the two share it).
+    let v_next = v + (applied - friction) * (input.dt_s / input.mass_kg);
     if v_next == 0.0 || (v_next > 0.0) != (v > 0.0) {
         if applied.abs() <= f_static {
             return ContactOutput {
@@ -221,6 +252,17 @@ mod tests {
             worst_exp = worst_exp.max(ulps(exp_neg(x), (-x).exp()));
             worst_m1 = worst_m1.max(ulps(exp_m1_neg(x), (-x).exp_m1()));
         }
+        // The second polynomial, [2⁻¹³, 2⁻⁶).
+        let mut worst_medium: Real = 0.0;
+        let (lo, hi) = (SMALL_ARGUMENT.log10(), MEDIUM_ARGUMENT.log10());
+        for _ in 0..1_000_000 {
+            let x = 10.0_f64.powf(lo + (hi - lo) * next());
+            if x < MEDIUM_ARGUMENT {
+                worst_medium = worst_medium.max(ulps(exp_neg(x), (-x).exp()));
+            }
+        }
+        assert!(worst_medium <= 2.0, "e^-x below 2^-6: {worst_medium} ulp");
+        assert_eq!(exp_neg(MEDIUM_ARGUMENT), (-MEDIUM_ARGUMENT).exp());
         assert!(worst_exp <= 2.0, "e^-x: {worst_exp} ulp");
         assert!(worst_m1 <= 2.0, "e^-x - 1: {worst_m1} ulp");
         // Continuity at the switch: both sides within 2 ulp of each other's formula.

@@ -51,7 +51,8 @@ impl Coulomb {
 
 #[typetag::serde(name = "coulomb")]
 impl FrictionLaw for Coulomb {
-    #[inline]
+    // Always inlined into a monomorphized substep loop (issue 7).
+    #[inline(always)]
     fn step(&mut self, input: &ContactInput) -> ContactOutput {
         let n = input.normal_load_n;
         if !(n > 0.0) {

@@ -1,8 +1,8 @@
 //! The LuGre bristle model (Canudas de Wit, Olsson, Åström, Lischinsky 1995).
 
 use crate::common::{
-    default_stribeck_exponent, exp_relax, limit, sgn, stribeck_decay, validate_common,
-    validate_stribeck,
+    SMALL_ARGUMENT, default_stribeck_exponent, exp_relax, limit, relax_phi_small, relax_psi_small,
+    sgn, stribeck_decay, validate_common, validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};
@@ -76,7 +76,7 @@ impl LuGre {
     }
 
     /// The Stribeck level g(|v|) [N] at normal load `normal_load_n`.
-    #[inline]
+    #[inline(always)]
     pub fn level(&self, speed_m_s: Real, normal_load_n: Real) -> Real {
         let f_coulomb = self.mu_dynamic * normal_load_n;
         let f_static = self.mu_static * normal_load_n;
@@ -97,7 +97,9 @@ impl LuGre {
 
 #[typetag::serde(name = "lugre")]
 impl FrictionLaw for LuGre {
-    #[inline]
+    // Always inlined into a monomorphized substep loop (issue 7): the constant divisions
+    // (1/σ0, σ1/h, 1/v_s) then leave the loop.
+    #[inline(always)]
     fn step(&mut self, input: &ContactInput) -> ContactOutput {
         let n = input.normal_load_n;
         if !(n > 0.0) {
@@ -105,7 +107,7 @@ impl FrictionLaw for LuGre {
             return ContactOutput::default();
         }
         let sigma0 = self.sigma0_n_per_m;
-        let z = limit(self.z, self.mu_static * n / sigma0);
+        let z = limit(self.z, self.mu_static * n * (1.0 / sigma0));
         let v = input.velocity_m_s;
         if v == 0.0 {
             self.z = z;
@@ -115,12 +117,35 @@ impl FrictionLaw for LuGre {
             };
         }
         let h = input.dt_s;
-        let g = self.level(v.abs(), n);
-        let z_ss = g.copysign(v) / sigma0;
-        let (z_end, z_mean) = exp_relax(z, z_ss, sigma0 * v.abs() * h / g);
+        let speed = v.abs();
+        let g = self.level(speed, n);
+        // The relaxation ż = λ(z_ss − z), λ = σ0|v|/g, over the step: a = λh.
+        let a = sigma0 * h * speed / g;
+        let (z_end, force) = if a < SMALL_ARGUMENT {
+            // Slow sliding (|v| ≪ g/(σ0 h), always the case at µm/s): the same exact solution
+            // written without z_ss, so the velocity → force chain is short (issue 7):
+            // (z_ss − z)·a = h v − z a, z_end = z + (h v − z a) φ(a), z_mean = z + (h v − z a) ψ(a).
+            let d = h * v - z * a;
+            let phi = relax_phi_small(a);
+            let psi = relax_psi_small(a);
+            (
+                z + d * phi,
+                (sigma0 * z + self.sigma2_n_s_per_m * v)
+                    + d * (sigma0 * psi + (self.sigma1_n_s_per_m / h) * phi),
+            )
+        } else {
+            // Divisions by constants of the run (σ0, h) written as reciprocals, which a
+            // substep loop hoists: within an ulp each.
+            let z_ss = g.copysign(v) * (1.0 / sigma0);
+            let (z_end, z_mean) = exp_relax(z, z_ss, a);
+            (
+                z_end,
+                sigma0 * z_mean
+                    + (self.sigma1_n_s_per_m / h) * (z_end - z)
+                    + self.sigma2_n_s_per_m * v,
+            )
+        };
         self.z = z_end;
-        let force =
-            sigma0 * z_mean + self.sigma1_n_s_per_m * (z_end - z) / h + self.sigma2_n_s_per_m * v;
         ContactOutput {
             friction_force_n: force,
             stuck: false,

@@ -65,7 +65,7 @@ impl Stribeck {
     }
 
     /// The Stribeck level `g(|v|) = F_c + (F_s − F_c) exp(−(|v|/v_s)^δ)` [N] (no viscous part).
-    #[inline]
+    #[inline(always)]
     pub fn level(&self, speed_m_s: Real, normal_load_n: Real) -> Real {
         let f_coulomb = self.mu_dynamic * normal_load_n;
         let f_static = self.mu_static * normal_load_n;
@@ -81,7 +81,8 @@ impl Stribeck {
 
 #[typetag::serde(name = "stribeck")]
 impl FrictionLaw for Stribeck {
-    #[inline]
+    // Always inlined into a monomorphized substep loop (issue 7).
+    #[inline(always)]
     fn step(&mut self, input: &ContactInput) -> ContactOutput {
         let n = input.normal_load_n;
         if !(n > 0.0) {

@@ -561,6 +561,8 @@ impl ModeBank {
     /// instantaneous sums `Im Σ …` (as [`ModeBank::lumped`]). Equal to the per-substep
     /// recurrence within its rounding (`grid_matches_the_recurrence` test), but every
     /// substep independent of the others: the loops vectorize.
+    // The one `unsafe` of the crate: calling the AVX2 build after checking the CPU has AVX2.
+    #[allow(unsafe_code)]
     pub fn grid_sums(
         &mut self,
         envelopes: bool,
@@ -573,15 +575,52 @@ impl ModeBank {
             wa.len() == n && wb.len() == n && wy.len() == n,
             "grid not sized for the cycle"
         );
-        let mut used = [false; 3];
         for k in 0..self.live {
             let o = self.osc[k];
             let f = self.slots[o.slot].factors;
             self.grid.ensure_table(o.slot, &f, o.omega);
         }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.grid_sums_avx2(envelopes, wa, wb, wy) };
+            return;
+        }
+        self.grid_sums_portable(envelopes, wa, wb, wy);
+    }
+
+    /// [`ModeBank::grid_sums`] compiled for AVX2 (four lanes instead of SSE2's two). No FMA:
+    /// every operation is the same IEEE operation as in the portable build, so the results
+    /// are bit-identical on machines with and without AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn grid_sums_avx2(
+        &mut self,
+        envelopes: bool,
+        wa: &mut [Real],
+        wb: &mut [Real],
+        wy: &mut [Real],
+    ) {
+        self.grid_sums_portable(envelopes, wa, wb, wy);
+    }
+
+    #[inline(always)]
+    fn grid_sums_portable(
+        &mut self,
+        envelopes: bool,
+        wa: &mut [Real],
+        wb: &mut [Real],
+        wy: &mut [Real],
+    ) {
+        let n = self.grid.n;
+        let live = &self.osc[..self.live];
+        // A lone oscillator (single-source drive, steady): its normal sum is a multiple of its
+        // tangential one, c_y/c_x, so one evaluation serves both.
+        let lone = live.len() == 1 && live[0].cx != 0.0;
+        let mut used = [false; 3];
         let Grid { tables, sums, .. } = &mut self.grid;
         let [ar, ai, br, bi, yr, yi] = sums;
-        for o in &self.osc[..self.live] {
+        for o in live {
             let rows = &tables[4 * n * o.slot..4 * n * (o.slot + 1)];
             let (rr, rest) = rows.split_at(n);
             let (ri, rest) = rest.split_at(n);
@@ -592,6 +631,7 @@ impl ModeBank {
                 (&mut *br, &mut *bi, 1)
             };
             // The group sums take c·p; a group's first oscillator writes, the rest add.
+            let c = [o.cx, o.cy];
             accumulate(
                 gr,
                 gi,
@@ -599,13 +639,13 @@ impl ModeBank {
                 ri,
                 sr,
                 si,
-                o.u.scale(o.cx),
-                o.v.scale(o.cx),
+                o.u.scale(c[0]),
+                o.v.scale(c[0]),
                 o.decaying,
                 used[g],
             );
             used[g] = true;
-            if o.cy != 0.0 {
+            if o.cy != 0.0 && !lone {
                 accumulate(
                     yr,
                     yi,
@@ -613,8 +653,8 @@ impl ModeBank {
                     ri,
                     sr,
                     si,
-                    o.u.scale(o.cy),
-                    o.v.scale(o.cy),
+                    o.u.scale(c[1]),
+                    o.v.scale(c[1]),
                     o.decaying,
                     used[2],
                 );
@@ -622,9 +662,9 @@ impl ModeBank {
             }
         }
         for (out, (re, im), u) in [
-            (wa, (&ar[..], &ai[..]), used[0]),
-            (wb, (&br[..], &bi[..]), used[1]),
-            (wy, (&yr[..], &yi[..]), used[2]),
+            (&mut *wa, (&ar[..], &ai[..]), used[0]),
+            (&mut *wb, (&br[..], &bi[..]), used[1]),
+            (&mut *wy, (&yr[..], &yi[..]), used[2]),
         ] {
             if !u {
                 out.fill(0.0);
@@ -634,6 +674,18 @@ impl ModeBank {
                 }
             } else {
                 out.copy_from_slice(im);
+            }
+        }
+        if lone && live[0].cy != 0.0 {
+            let o = live[0];
+            let ratio = if envelopes {
+                (o.cy / o.cx).abs()
+            } else {
+                o.cy / o.cx
+            };
+            let from: &[Real] = if o.sign > 0.0 { wa } else { wb };
+            for (y, x) in wy.iter_mut().zip(from) {
+                *y = x * ratio;
             }
         }
     }
@@ -710,7 +762,7 @@ impl ModeBank {
 /// `g += u·r^j + v·s^j` over the grid (`g = …` when `!add`), complex, as structure of arrays;
 /// the `v` part only for a decaying mode.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 fn accumulate(
     gr: &mut [Real],
     gi: &mut [Real],
@@ -779,8 +831,9 @@ mod tests {
     }
 
     /// The grid evaluation against the per-substep recurrence it replaced, over cycles of a
-    /// DSDF-like waveform (two tones, one detuned mode, Q = 200 building up, then an
-    /// electrode switch so both electrodes ring): within 1e-12 of the amplitude.
+    /// single-source and a DSDF-like waveform (one or two tones, one detuned mode, Q = 200
+    /// building up, then an electrode switch so both electrodes ring): within 1e-12 of the
+    /// amplitude.
     #[test]
     fn grid_matches_the_recurrence() {
         use resodrive_core::{Electrode, ModeDirection, Tone, Waveform};
@@ -798,10 +851,18 @@ mod tests {
             },
         };
         let mut bank = ModeBank::default();
-        bank.size_grid(n);
         let (mut wa, mut wb, mut wy) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let mut worst: Real = 0.0;
-        for cycle in 0..40 {
+        // One tone (single source: a lone oscillator until the electrode switch, whose normal
+        // sum the grid takes as a multiple of its tangential one), then two (DSDF).
+        for (cycle, two) in (0..40)
+            .map(|c| (c, false))
+            .chain((0..40).map(|c| (c, true)))
+        {
+            if cycle == 0 {
+                bank = ModeBank::default();
+                bank.size_grid(n);
+            }
             let mut w = Waveform::silent();
             w.electrode = if cycle < 25 {
                 Electrode::Forward
@@ -814,12 +875,14 @@ mod tests {
                 phase_rad: 0.2,
                 mode: ModeDirection { cx: 0.6, cy: 0.8 },
             });
-            w.push(Tone {
-                amplitude_n: 4.0,
-                frequency_hz: 156e3 + 20e3,
-                phase_rad: -1.0,
-                mode: ModeDirection { cx: 1.0, cy: 0.0 },
-            });
+            if two {
+                w.push(Tone {
+                    amplitude_n: 4.0,
+                    frequency_hz: 156e3 + 20e3,
+                    phase_rad: -1.0,
+                    mode: ModeDirection { cx: 1.0, cy: 0.0 },
+                });
+            }
             let t0 = cycle as Real * period;
             for envelopes in [true, false] {
                 bank.begin_cycle(&w, &modes, t0, h, period, 0.5 * h);

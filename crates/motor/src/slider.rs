@@ -103,8 +103,8 @@ impl Slider {
         let v_new = if guide_out.stuck || drive_out.stuck {
             0.0
         } else {
-            v + (applied - drive_out.friction_force_n - guide_out.friction_force_n) * dt_s
-                / self.mass_kg
+            v + (applied - drive_out.friction_force_n - guide_out.friction_force_n)
+                * (dt_s / self.mass_kg)
         };
         let mut x_new = state.position_m + 0.5 * (v + v_new) * dt_s;
         let mut v_new = v_new;
