@@ -233,7 +233,12 @@ fn electrode_switch_rings_down_the_old_mode() {
         max > 0.5 * AMPLITUDE_N,
         "old mode still pushes forward: {max}"
     );
-    assert!(min >= 0.0, "the net push is still forward: {min}");
+    // Both modes cross zero at the same instants (same tone, at resonance), where the two
+    // rectified pushes are both ~1e-16 N and their difference is rounding of either sign.
+    assert!(
+        min >= -1e-12 * AMPLITUDE_N,
+        "the net push is still forward: {min}"
+    );
     let forward = rig.motor.mode_envelope_n(Electrode::Forward, 0);
     let reverse = rig.motor.mode_envelope_n(Electrode::Reverse, 0);
     let decay = (-rig.clock.servo_period_s() * TAU * ALIGNED_HZ / 100.0).exp();
