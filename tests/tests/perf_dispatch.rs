@@ -4,16 +4,18 @@
 //! outside the engine. Every path must give the same bits as the engine, for every case of
 //! `resodrive bench`, for a law combination the engine cannot monomorphize (a Stribeck
 //! guide), and with a trace sink that asks for substep frames (the probe instantiation).
+//! The held-run shortcut for Karnopp laws equals the substep-by-substep path bit for bit.
 
 mod perf_support;
 
 use perf_support::{DRIVES, LAWS, case_stage, ramp};
+use resodrive::core::ParamError;
 use resodrive::core::{AxisFrame, Real, SubstepFrame, TraceSink};
-use resodrive::friction::{Coulomb, FrictionLaw, LuGre, Stribeck};
+use resodrive::friction::{ContactInput, ContactOutput, Coulomb, FrictionLaw, LuGre, Stribeck};
 use resodrive::motor::CycleOutput;
 use resodrive::sim::batch::{MonoAxis, concrete};
 use resodrive::sim::engine::Engine;
-use resodrive::sim::stage::StageConfig;
+use resodrive::sim::stage::{StageConfig, load_stage};
 use resodrive::sim::trajectory::Trajectory;
 
 const CYCLES: u64 = 1500;
@@ -164,5 +166,83 @@ fn asking_for_substep_frames_changes_nothing() {
         }
         let substeps = u64::from(stage.substeps);
         assert_eq!(frames.0, CYCLES * substeps, "{law}: one frame per substep");
+    }
+}
+
+/// A law that forwards to another but declines the held-run shortcut
+/// (`holding_capacity_n` is the trait's `None`): every substep goes through `Slider::step`.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct NoShortcut(Box<dyn FrictionLaw>);
+
+#[typetag::serde(name = "test_no_shortcut")]
+impl FrictionLaw for NoShortcut {
+    fn step(&mut self, input: &ContactInput) -> ContactOutput {
+        self.0.step(input)
+    }
+    fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {
+        self.0.steady_state(velocity_m_s, normal_load_n)
+    }
+    fn mu_static(&self) -> Real {
+        self.0.mu_static()
+    }
+    fn mu_dynamic(&self) -> Real {
+        self.0.mu_dynamic()
+    }
+    fn validate(&self) -> Result<(), ParamError> {
+        self.0.validate()
+    }
+    fn reset(&mut self) {
+        self.0.reset()
+    }
+    fn state(&self) -> Real {
+        self.0.state()
+    }
+    fn clone_box(&self) -> Box<dyn FrictionLaw> {
+        Box::new(self.clone())
+    }
+}
+
+/// Held runs (a Karnopp drive contact holding the slider from rest, the substeps taken
+/// without calling the laws) against the same laws declining the shortcut: the same bits
+/// every cycle, for Coulomb and Stribeck, both drives, with and without texture, scatter and
+/// direction asymmetry.
+#[test]
+fn held_runs_equal_the_substep_path() {
+    let variants: [&[&str]; 2] = [
+        &[],
+        &[
+            "x.motor.texture_amplitude=0.05",
+            "x.motor.scatter=0.03",
+            "x.motor.direction_asymmetry=0.1",
+        ],
+    ];
+    for law in ["coulomb", "stribeck"] {
+        for drive in DRIVES {
+            for (i, extra) in variants.iter().enumerate() {
+                let base = case_stage("piline-single-axis.toml", law, drive);
+                let mut sets: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+                sets.push(format!("x.drive.type={drive}"));
+                sets.push(format!("x.friction.type={law}"));
+                if law == "stribeck" {
+                    sets.push("x.friction.stribeck_velocity_m_s=1e-3".into());
+                }
+                let stage = if extra.is_empty() {
+                    base
+                } else {
+                    let path = perf_support::stage_path("piline-single-axis.toml");
+                    load_stage(&path, &sets).expect("stage loads").config
+                };
+                for velocity in [1e-6, 1e-4] {
+                    let label = format!("{law}/{drive} variant {i} at {velocity} m/s, no shortcut");
+                    let traj = ramp(velocity);
+                    let (d, g) = laws_of(&stage);
+                    let axis = MonoAxis::new(&stage, traj.clone(), 7, Box::new(NoShortcut(d)), g)
+                        .expect("plate");
+                    let moving = same_as_engine(&label, &stage, traj, axis);
+                    assert!(moving > 0, "{label}: the slider never moves");
+                    assert!(moving < CYCLES, "{label}: the slider never holds");
+                }
+            }
+        }
     }
 }

@@ -102,6 +102,20 @@ pub trait FrictionLaw: std::fmt::Debug + Send + Sync + std::any::Any {
 
     /// A boxed copy (laws are cloned per axis and per batch member).
     fn clone_box(&self) -> Box<dyn FrictionLaw>;
+
+    /// Karnopp holding at rest: `Some(F_s)` [N] if, from rest (`v = 0`) under
+    /// `normal_load_n`, [`FrictionLaw::step`] returns `friction = applied` with `stuck = true`
+    /// whenever `|applied| ≤ F_s`, and such a step after another leaves the law as it was;
+    /// `None` (the default) for laws whose force at rest follows an internal state (LuGre,
+    /// Dahl, GMS). A motor may then take a run of held substeps without calling `step`
+    /// (issue 7, "stuck intervals"); it calls `step` for the first substep of every run, so
+    /// each change of state still goes through `step`. Coulomb and Stribeck: `μs·N` for
+    /// `N > 0`.
+    #[inline]
+    fn holding_capacity_n(&self, normal_load_n: Real) -> Option<Real> {
+        let _ = normal_load_n;
+        None
+    }
 }
 
 impl Clone for Box<dyn FrictionLaw> {

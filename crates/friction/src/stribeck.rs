@@ -130,4 +130,11 @@ impl FrictionLaw for Stribeck {
     fn clone_box(&self) -> Box<dyn FrictionLaw> {
         Box::new(self.clone())
     }
+
+    // Karnopp at rest (`karnopp_step`): held while |applied| ≤ μs N, friction = applied,
+    // and the only state, `stuck`, is already true after one held step.
+    #[inline(always)]
+    fn holding_capacity_n(&self, normal_load_n: Real) -> Option<Real> {
+        (normal_load_n > 0.0).then(|| self.mu_static * normal_load_n)
+    }
 }

@@ -203,6 +203,9 @@ struct PlateState {
     guide_friction_n: Real,
     /// Tip friction at the end of the last substep (tip contact) [N].
     tip_friction_n: Real,
+    /// The last substep was held from rest by a Karnopp drive contact with the guide
+    /// carrying nothing (the entry condition of a held run, `cycle_lumped`).
+    held: bool,
     ready: bool,
 }
 
@@ -409,6 +412,7 @@ impl ResonantPlate {
             cycle,
             grid,
             texture,
+            held: held_last,
             ..
         } = &mut self.state;
         grid.resize(n);
@@ -464,10 +468,81 @@ impl ResonantPlate {
             ..Sums::default()
         };
         // 2. The slider, substep by substep (the only serial chain).
+        //
+        // Held runs (issue 7, "stuck intervals"): once a substep has been held from rest by a
+        // drive law with Karnopp holding (`FrictionLaw::holding_capacity_n`) and the guide
+        // carried nothing, every following substep whose push stays within the capacity is
+        // known without calling the laws: friction = push, guide 0, the slider at rest. The
+        // run takes exactly the values `Slider::step` would (perf_dispatch test: bit for bit
+        // against a law that declines the shortcut), at a fraction of the cost.
         let moment = &mut moment[..n];
         let mut shown = *rocking;
         let mut cursor = TextureCursor::default();
-        for j in 0..n {
+        let guide_holds = guide
+            .holding_capacity_n(input.guide_normal_load_n)
+            .is_some();
+        let mut held = *held_last && guide_holds;
+        // Friction and guide sums in four lanes (by substep index, in both paths).
+        let mut friction = [0.0; 4];
+        let mut guide_sum = [0.0; 4];
+        let mut j = 0;
+        while j < n {
+            if held {
+                let tex = if varies {
+                    (1.0 + texture.variation_cached(&mut cursor, state.position_m)).max(0.0)
+                } else {
+                    1.0
+                };
+                let start = j;
+                while j < n {
+                    let f_acx = force[j];
+                    let push = f_acx + input.external_force_n;
+                    let mut factor = if push > 0.0 {
+                        1.0 + asym
+                    } else if push < 0.0 {
+                        1.0 - asym
+                    } else {
+                        1.0
+                    };
+                    if varies {
+                        factor *= tex;
+                    }
+                    let load = normal[j] * factor;
+                    match drive.holding_capacity_n(load) {
+                        Some(capacity) if push.abs() <= capacity => {}
+                        _ => break,
+                    }
+                    // As Slider::step: drive friction = applied − guide estimate (0), the
+                    // guide sees applied − friction = 0 and holds 0.
+                    let friction_n = push - 0.0;
+                    let guide_n = push - friction_n;
+                    moment[j] = (f_acx - friction_n) * lever;
+                    friction[j % 4] += friction_n;
+                    guide_sum[j % 4] += guide_n;
+                    if want {
+                        zoh.step(&mut shown, moment[j]);
+                        probe.substep(&SubstepFrame {
+                            t_s: t0 + (j + 1) as Real * h,
+                            position_m: state.position_m + 0.0,
+                            velocity_m_s: 0.0,
+                            acceleration_m_s2: 0.0,
+                            drive_force_n: f_acx,
+                            normal_load_n: load,
+                            friction_n,
+                            guide_friction_n: guide_n,
+                            vibrator_angle_rad: shown.angle_rad,
+                        });
+                    }
+                    j += 1;
+                }
+                if j > start {
+                    // Slider::step at rest: x + ½(0 + 0)h (turns −0 into +0), v = 0.
+                    state.position_m += 0.5 * (0.0 + 0.0) * h;
+                }
+                if j == n {
+                    break; // held to the end of the cycle
+                }
+            }
             let (f_acx, load) = (force[j], normal[j]);
             let v = state.velocity_m_s;
             let push = f_acx + input.external_force_n;
@@ -484,8 +559,13 @@ impl ResonantPlate {
             }
             let step = slider.step(state, f_acx, load * factor, &mut *drive, &mut *guide, h);
             moment[j] = (f_acx - step.friction_n) * lever;
-            sums.friction += step.friction_n;
-            sums.guide += step.guide_friction_n;
+            friction[j % 4] += step.friction_n;
+            guide_sum[j % 4] += step.guide_friction_n;
+            held = guide_holds
+                && v == 0.0
+                && step.drive_stuck
+                && state.velocity_m_s == 0.0
+                && slider.guide_estimate_n.get().to_bits() == 0; // +0 exactly
             if want {
                 zoh.step(&mut shown, moment[j]);
                 probe.substep(&SubstepFrame {
@@ -500,7 +580,11 @@ impl ResonantPlate {
                     vibrator_angle_rad: shown.angle_rad,
                 });
             }
+            j += 1;
         }
+        *held_last = held;
+        sums.friction = (friction[0] + friction[1]) + (friction[2] + friction[3]);
+        sums.guide = (guide_sum[0] + guide_sum[1]) + (guide_sum[2] + guide_sum[3]);
         // 3. The rocking (eqs. 11–16) over the whole cycle under the substep moments.
         cycle.advance(rocking, moment);
         sums.tip_force = sums.drive - sums.friction;

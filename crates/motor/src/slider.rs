@@ -42,6 +42,8 @@ pub struct SliderStep {
     pub guide_friction_n: Real,
     /// Mean acceleration over the substep [m/s²].
     pub acceleration_m_s2: Real,
+    /// Whether the drive-contact law reported a stick.
+    pub drive_stuck: bool,
 }
 
 /// The slider integrator (stateless: the state is the [`AxisState`] passed in).
@@ -122,6 +124,7 @@ impl Slider {
             friction_n: drive_out.friction_force_n,
             guide_friction_n: guide_out.friction_force_n,
             acceleration_m_s2: acceleration,
+            drive_stuck: drive_out.stuck,
         }
     }
 }
