@@ -135,6 +135,6 @@ impl FrictionLaw for Stribeck {
     // and the only state, `stuck`, is already true after one held step.
     #[inline(always)]
     fn holding_capacity_n(&self, normal_load_n: Real) -> Option<Real> {
-        (normal_load_n > 0.0).then(|| self.mu_static * normal_load_n)
+        (normal_load_n > 0.0).then_some(self.mu_static * normal_load_n)
     }
 }
