@@ -1,8 +1,8 @@
 //! The LuGre bristle model (Canudas de Wit, Olsson, Åström, Lischinsky 1995).
 
 use crate::common::{
-    SMALL_ARGUMENT, default_stribeck_exponent, exp_relax, limit, relax_phi_small, relax_psi_small,
-    sgn, stribeck_decay, validate_common, validate_stribeck,
+    SMALL_ARGUMENT, default_stribeck_exponent, exp_relax, limit, relax_phi_small, sgn,
+    stribeck_decay, validate_common, validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};
@@ -124,14 +124,20 @@ impl FrictionLaw for LuGre {
         let (z_end, force) = if a < SMALL_ARGUMENT {
             // Slow sliding (|v| ≪ g/(σ0 h), always the case at µm/s): the same exact solution
             // written without z_ss, so the velocity → force chain is short (issue 7):
-            // (z_ss − z)·a = h v − z a, z_end = z + (h v − z a) φ(a), z_mean = z + (h v − z a) ψ(a).
+            // (z_ss − z)·a = h v − z a, z_end = z + (h v − z a) φ(a),
+            // z_mean = z + (h v − z a) ψ(a), and the force
+            // σ0 z_mean + σ1 (z_end − z)/h + σ2 v = σ0 z + σ2 v + (h v − z a) K(a) with
+            // K = σ0 ψ + (σ1/h) φ as one cubic in a (φ, ψ: `relax_phi_small`, `relax_psi_small`).
             let d = h * v - z * a;
-            let phi = relax_phi_small(a);
-            let psi = relax_psi_small(a);
+            let (s0, s1) = (sigma0, self.sigma1_n_s_per_m / h);
+            let k0 = 0.5 * s0 + s1;
+            let k1 = s0 * (1.0 / 6.0) + 0.5 * s1;
+            let k2 = s0 * (1.0 / 24.0) + s1 * (1.0 / 6.0);
+            let k3 = s0 * (1.0 / 120.0) + s1 * (1.0 / 24.0);
+            let gain = (k0 - k1 * a) + (a * a) * (k2 - k3 * a);
             (
-                z + d * phi,
-                (sigma0 * z + self.sigma2_n_s_per_m * v)
-                    + d * (sigma0 * psi + (self.sigma1_n_s_per_m / h) * phi),
+                z + d * relax_phi_small(a),
+                (sigma0 * z + self.sigma2_n_s_per_m * v) + d * gain,
             )
         } else {
             // Divisions by constants of the run (σ0, h) written as reciprocals, which a

@@ -1,14 +1,15 @@
-//! Sums and dot products over the substep grid in four interleaved lanes: a fixed order
+//! Sums and dot products over the substep grid in interleaved lanes: a fixed order
 //! (deterministic whatever the machine) that the compiler can vectorize, unlike a single
 //! running sum whose every add waits for the previous one.
 
 use resodrive_core::Real;
 
-/// Lanes of the interleaved sums.
-const LANES: usize = 4;
+/// Lanes of the interleaved sums: four AVX2 (or eight SSE2) accumulators, enough to hide
+/// the 4-cycle latency of an add.
+const LANES: usize = 16;
 
 /// `Σ a_j` in [`LANES`] interleaved partial sums, combined pairwise.
-#[inline]
+#[inline(always)]
 pub(crate) fn sum(a: &[Real]) -> Real {
     let mut acc = [0.0; LANES];
     let chunks = a.chunks_exact(LANES);
@@ -18,11 +19,25 @@ pub(crate) fn sum(a: &[Real]) -> Real {
             acc[l] += c[l];
         }
     }
-    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + tail
+    combine(acc) + tail
+}
+
+/// The lanes added pairwise, in a fixed tree.
+#[inline(always)]
+fn combine(acc: [Real; LANES]) -> Real {
+    let mut width = LANES;
+    let mut acc = acc;
+    while width > 1 {
+        width /= 2;
+        for l in 0..width {
+            acc[l] += acc[l + width];
+        }
+    }
+    acc[0]
 }
 
 /// `Σ a_j b_j` in [`LANES`] interleaved partial sums, combined pairwise (`a`, `b` of one length).
-#[inline]
+#[inline(always)]
 pub(crate) fn dot(a: &[Real], b: &[Real]) -> Real {
     debug_assert_eq!(a.len(), b.len());
     let n = a.len().min(b.len());
@@ -40,7 +55,7 @@ pub(crate) fn dot(a: &[Real], b: &[Real]) -> Real {
             acc[l] += x[l] * y[l];
         }
     }
-    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + tail
+    combine(acc) + tail
 }
 
 #[cfg(test)]
@@ -58,5 +73,8 @@ mod tests {
             assert!((dot(&a, &b) - plain_dot).abs() <= 1e-13, "n {n}");
         }
         assert_eq!(sum(&[1.0, 2.0, 3.0, 4.0, 5.0]), 15.0);
+        let ones = vec![1.0; 1000];
+        assert_eq!(sum(&ones), 1000.0);
+        assert_eq!(dot(&ones, &ones), 1000.0);
     }
 }

@@ -105,7 +105,28 @@ impl RockingCycle {
     }
 
     /// Advances `state` over the cycle under the substep moments `moments` [N m] (`n` of them).
+    // The AVX2 build after checking the CPU has it (the crate's other `unsafe` is the mode grid's).
+    #[allow(unsafe_code)]
     pub fn advance(&self, state: &mut RockingState, moments: &[Real]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.advance_avx2(state, moments) };
+            return;
+        }
+        self.advance_portable(state, moments);
+    }
+
+    /// [`RockingCycle::advance`] compiled for AVX2; no FMA, so the same IEEE operations in
+    /// the same order as the portable build: bit-identical.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn advance_avx2(&self, state: &mut RockingState, moments: &[Real]) {
+        self.advance_portable(state, moments);
+    }
+
+    #[inline(always)]
+    fn advance_portable(&self, state: &mut RockingState, moments: &[Real]) {
         let (th, om) = (state.angle_rad, state.rate_rad_s);
         let p = &self.phi_n;
         state.angle_rad = p[0][0] * th + p[0][1] * om + crate::lanes::dot(&self.to_angle, moments);
