@@ -118,7 +118,18 @@ impl FrictionLaw for LuGre {
         }
         let h = input.dt_s;
         let speed = v.abs();
-        let g = self.level(speed, n);
+        let r = speed * (1.0 / self.stribeck_velocity_m_s);
+        let g = if self.stribeck_exponent == 2.0 && r * r < SMALL_ARGUMENT {
+            // Slow sliding: g = F_c + (F_s − F_c) e^{−x}, x = (v/v_s)², with e^{−x} as the
+            // cubic of `exp_neg` and F_s folded in, (F_s − ΔF x) + ΔF x² (1/2 − x/6): two
+            // dependent levels less on the velocity → force chain (issue 7).
+            let x = r * r;
+            let f_static = self.mu_static * n;
+            let span = f_static - self.mu_dynamic * n;
+            (f_static - span * x) + (span * (x * x)) * (0.5 - x * (1.0 / 6.0))
+        } else {
+            self.level(speed, n)
+        };
         // The relaxation ż = λ(z_ss − z), λ = σ0|v|/g, over the step: a = λh.
         let a = sigma0 * h * speed / g;
         let (z_end, force) = if a < SMALL_ARGUMENT {
@@ -134,10 +145,12 @@ impl FrictionLaw for LuGre {
             let k1 = s0 * (1.0 / 6.0) + 0.5 * s1;
             let k2 = s0 * (1.0 / 24.0) + s1 * (1.0 / 6.0);
             let k3 = s0 * (1.0 / 120.0) + s1 * (1.0 / 24.0);
-            let gain = (k0 - k1 * a) + (a * a) * (k2 - k3 * a);
+            // d·K as d·k0 − (d·a)(k1 − k2 a + k3 a²): the large term does not wait for the
+            // polynomial.
+            let tail = k1 - a * (k2 - k3 * a);
             (
                 z + d * relax_phi_small(a),
-                (sigma0 * z + self.sigma2_n_s_per_m * v) + d * gain,
+                ((sigma0 * z + self.sigma2_n_s_per_m * v) + d * k0) - (d * a) * tail,
             )
         } else {
             // Divisions by constants of the run (σ0, h) written as reciprocals, which a

@@ -23,6 +23,19 @@
 //! 4. **Vibrator rocking** (eqs. 11–16, [`crate::rocking`]): exact ZOH step under
 //!    `M = (force of the tip on the slider)·(d − w/2)`.
 //!
+//! # Evaluation order of the lumped contact (issue 7)
+//!
+//! In the lumped model the modes do not depend on the slider, so a cycle runs in three
+//! passes: (1) the mode readings at all N_sub substeps at once, from per-slot power tables
+//! (`ModeBank::grid_sums`: independent across substeps, vectorized, an AVX2 build where the
+//! CPU has it), turned into `F_acx` and `N` in place; (2) the slider, substep by substep —
+//! the only serial chain — where a run of substeps held from rest by a Karnopp drive contact
+//! (`FrictionLaw::holding_capacity_n`) is taken without calling the laws; (3) the rocking
+//! over the whole cycle as one linear map (`RockingCycle`). The values equal the
+//! substep-by-substep recurrence within rounding (module tests), and the held runs equal
+//! the substep path bit for bit (`perf_dispatch` test). docs/performance.md has the
+//! figures.
+//!
 //! # Eq. 2: rectified or signed
 //!
 //! `normal_load = "rectified"` (default): `F_acx = s·max(0, w_x)`, `F_acy = max(0, w_y)`,
@@ -827,7 +840,7 @@ impl MotorModel for ResonantPlate {
     ) -> CycleOutput {
         // Dispatch (DESIGN.md, "the servo step"; issue 7). Through `dyn FrictionLaw` the
         // loop makes two virtual calls per substep; `resodrive bench` measured that at
-        // 1.3–1.5× the same loop monomorphized (docs/performance.md), above the 25 %
+        // 1.2–1.6× the same loop monomorphized (docs/performance.md), above the 25 %
         // DESIGN.md allows. Decision: recognise the built-in laws here, once per servo
         // cycle, and run the substep loop monomorphized for them; any other law (Dahl,
         // GMS, a plugin) runs the same loop through `dyn FrictionLaw`.
