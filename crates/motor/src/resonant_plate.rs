@@ -253,6 +253,18 @@ impl Default for ResonantPlate {
     }
 }
 
+/// The direction-asymmetry factor `1 ± a` of the friction for motion (or push) `dir`.
+#[inline(always)]
+fn asymmetry_factor(dir: Real, asym: Real) -> Real {
+    if dir > 0.0 {
+        1.0 + asym
+    } else if dir < 0.0 {
+        1.0 - asym
+    } else {
+        1.0
+    }
+}
+
 /// Per-substep buffers of the lumped contact (sized once for the substep count).
 #[derive(Clone, Debug, Default, PartialEq)]
 struct LumpedGrid {
@@ -510,13 +522,7 @@ impl ResonantPlate {
                 while j < n {
                     let f_acx = force[j];
                     let push = f_acx + input.external_force_n;
-                    let mut factor = if push > 0.0 {
-                        1.0 + asym
-                    } else if push < 0.0 {
-                        1.0 - asym
-                    } else {
-                        1.0
-                    };
+                    let mut factor = asymmetry_factor(push, asym);
                     if varies {
                         factor *= tex;
                     }
@@ -560,13 +566,7 @@ impl ResonantPlate {
             let v = state.velocity_m_s;
             let push = f_acx + input.external_force_n;
             let dir = if v != 0.0 { v } else { push };
-            let mut factor = if dir > 0.0 {
-                1.0 + asym
-            } else if dir < 0.0 {
-                1.0 - asym
-            } else {
-                1.0
-            };
+            let mut factor = asymmetry_factor(dir, asym);
             if varies {
                 factor *= (1.0 + texture.variation_cached(&mut cursor, state.position_m)).max(0.0);
             }
