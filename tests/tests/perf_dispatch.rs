@@ -8,12 +8,13 @@
 
 mod perf_support;
 
-use perf_support::{DRIVES, LAWS, case_stage, ramp};
+use perf_support::case_stage;
 use resodrive::core::ParamError;
 use resodrive::core::{AxisFrame, Real, SubstepFrame, TraceSink};
 use resodrive::friction::{ContactInput, ContactOutput, Coulomb, FrictionLaw, LuGre, Stribeck};
 use resodrive::motor::CycleOutput;
 use resodrive::sim::batch::{MonoAxis, concrete};
+use resodrive::sim::bench_cases::{DRIVES, LAWS, ramp};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::stage::{StageConfig, load_stage};
 use resodrive::sim::trajectory::Trajectory;

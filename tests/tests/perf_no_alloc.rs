@@ -7,8 +7,9 @@
 
 mod perf_support;
 
-use perf_support::{DRIVES, LAWS, case_stage, ramp};
+use perf_support::case_stage;
 use resodrive::core::{AxisFrame, Real, SubstepFrame, TraceSink};
+use resodrive::sim::bench_cases::{DRIVES, LAWS, ramp};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::trajectory::circle_smooth;
 use std::alloc::{GlobalAlloc, Layout, System};

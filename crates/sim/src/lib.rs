@@ -12,6 +12,7 @@
 #![warn(missing_docs)]
 
 pub mod batch;
+pub mod bench_cases;
 pub mod encoder;
 pub mod engine;
 pub mod experiment;

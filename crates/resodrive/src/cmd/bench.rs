@@ -17,10 +17,10 @@
 use resodrive::core::{Error, Real};
 use resodrive::friction::{Coulomb, FrictionLaw, LuGre};
 use resodrive::sim::batch::{MonoAxis, concrete, run_batch, with_threads};
+use resodrive::sim::bench_cases::{DRIVES, LAWS, case_stage, case_trajectories};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::experiment::RunSpec;
-use resodrive::sim::stage::{StageConfig, load_stage};
-use resodrive::sim::trajectory::Trajectory;
+use resodrive::sim::stage::StageConfig;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -57,11 +57,6 @@ pub struct Args {
 
 /// Default commanded velocity [mm/s]: the long, slow experiments of issue 7 (0.001 mm/s).
 pub const DEFAULT_VELOCITY_MM_S: Real = 0.001;
-
-/// Friction laws of the single-axis cases.
-pub const LAWS: [&str; 3] = ["coulomb", "stribeck", "lugre"];
-/// Drive schemes of the cases.
-pub const DRIVES: [&str; 2] = ["single_source", "dsdf"];
 
 /// One case's figures (medians).
 #[derive(Clone, Debug, Serialize)]
@@ -103,63 +98,6 @@ fn stages_dir(arg: &Option<PathBuf>) -> PathBuf {
                 Path::new(env!("CARGO_MANIFEST_DIR")).join("../../stages")
             }
         }
-    }
-}
-
-/// The `--set` overrides of law `law` and drive `drive` on axis `axis` of moving mass
-/// `mass_kg`. LuGre: σ0 = 1e7 N/m, σ1 at critical damping 2√(σ0 m), v_s = 1 mm/s (μs, μd
-/// and σ2 kept from the stage); Stribeck: v_s = 1 mm/s.
-pub fn overrides(axis: &str, law: &str, drive: &str, mass_kg: Real) -> Vec<String> {
-    let mut sets = vec![format!("{axis}.drive.type={drive}")];
-    match law {
-        "stribeck" => sets.extend([
-            format!("{axis}.friction.type=stribeck"),
-            format!("{axis}.friction.stribeck_velocity_m_s=1e-3"),
-        ]),
-        "lugre" => {
-            let sigma0: Real = 1e7;
-            sets.extend([
-                format!("{axis}.friction.type=lugre"),
-                format!("{axis}.friction.sigma0_n_per_m={sigma0:e}"),
-                format!(
-                    "{axis}.friction.sigma1_n_s_per_m={:e}",
-                    2.0 * (sigma0 * mass_kg).sqrt()
-                ),
-                format!("{axis}.friction.stribeck_velocity_m_s=1e-3"),
-            ])
-        }
-        _ => sets.push(format!("{axis}.friction.type={law}")),
-    }
-    sets
-}
-
-/// Loads `file` with every axis set to `law` and `drive`.
-pub fn case_stage(file: &Path, law: &str, drive: &str) -> Result<StageConfig, Error> {
-    let plain = load_stage(file, &[])?.config;
-    let mut sets = Vec::new();
-    for (i, axis) in plain.axes.iter().enumerate() {
-        sets.extend(overrides(&axis.name, law, drive, plain.carried_mass_kg(i)));
-    }
-    Ok(load_stage(file, &sets)?.config)
-}
-
-/// The trajectories of a case: a ramp at `velocity_m_s` on a single axis; on an XY stage a
-/// circle of 0.5 mm radius whose path speed is `velocity_m_s` (after a 10 ms spin-up).
-pub fn case_trajectories(stage: &StageConfig, velocity_m_s: Real) -> Vec<Trajectory> {
-    if stage.axes.len() >= 2 {
-        let radius = 0.5e-3;
-        let frequency = velocity_m_s / (std::f64::consts::TAU * radius);
-        let [x, y] = resodrive::sim::trajectory::circle_smooth(radius, frequency, [0.0, 0.0], 0.01);
-        let mut out = vec![Trajectory::Hold { position_m: 0.0 }; stage.axes.len()];
-        out[0] = x;
-        out[1] = y;
-        out
-    } else {
-        vec![Trajectory::Ramp {
-            start_m: 0.0,
-            velocity_m_s,
-            acceleration_m_s2: 0.1,
-        }]
     }
 }
 
