@@ -14,17 +14,17 @@
 //! [`run_members`].
 
 use crate::encoder::Encoder;
-use crate::engine::{AxisLoad, seed_for};
+use crate::engine::{AxisLoad, command, seed_for};
 use crate::experiment::{self, RunOutcome, RunSpec};
 use crate::stack::static_load;
 use crate::stage::StageConfig;
 use crate::trajectory::Trajectory;
 use rayon::prelude::*;
 use resodrive_control::Controller;
-use resodrive_core::{AxisState, Real, ServoClock, Setpoint};
+use resodrive_core::{AxisState, Real, ServoClock};
 use resodrive_drive::DriveScheme;
 use resodrive_friction::FrictionLaw;
-use resodrive_motor::{CycleInput, CycleOutput, MotorModel, ResonantPlate};
+use resodrive_motor::{CycleOutput, MotorModel, ResonantPlate};
 use serde::de::DeserializeOwned;
 use std::sync::atomic::AtomicBool;
 
@@ -155,32 +155,19 @@ impl<D: FrictionLaw + ?Sized, G: FrictionLaw + ?Sized> MonoAxis<D, G> {
     #[inline]
     pub fn step(&mut self) {
         let k = self.cycle;
-        let t_k = self.clock.cycle_start_s(k);
-        let period = self.clock.servo_period_s();
-        let s = self.scale_m;
-        let encoder_m = self.encoder.sample(self.state.position_m);
-        let setpoint = self.trajectory.setpoint(t_k);
-        let at_slider = Setpoint {
-            position_m: setpoint.position_m * s,
-            velocity_m_s: setpoint.velocity_m_s * s,
-            acceleration_m_s2: setpoint.acceleration_m_s2 * s,
-        };
-        let effort = self
-            .controller
-            .effort(&at_slider, encoder_m, period)
-            .clamp(-1.0, 1.0);
-        let effort = if effort.is_finite() { effort } else { 0.0 };
-        let waveform = self
-            .drive
-            .waveform(effort, k, &self.clock, self.max_amplitude_n);
-        let input = CycleInput {
-            clock: self.clock,
-            cycle: k,
-            moving_mass_kg: self.load.moving_mass_kg,
-            external_force_n: self.load.external_force_n,
-            guide_normal_load_n: self.load.guide_normal_load_n,
-            travel: self.load.travel,
-        };
+        let waveform = command(
+            &mut self.encoder,
+            &self.trajectory,
+            self.controller.as_mut(),
+            self.drive.as_mut(),
+            &self.clock,
+            k,
+            self.scale_m,
+            self.max_amplitude_n,
+            self.state.position_m,
+        )
+        .waveform;
+        let input = self.load.cycle_input(self.clock, k);
         self.output = self.motor.integrate_cycle_with(
             &input,
             &waveform,

@@ -63,6 +63,74 @@ pub struct AxisLoad {
     pub travel: TravelLimits,
 }
 
+impl AxisLoad {
+    /// The motor's input for servo cycle `cycle` under this load.
+    #[inline]
+    pub fn cycle_input(&self, clock: ServoClock, cycle: u64) -> CycleInput {
+        CycleInput {
+            clock,
+            cycle,
+            moving_mass_kg: self.moving_mass_kg,
+            external_force_n: self.external_force_n,
+            guide_normal_load_n: self.guide_normal_load_n,
+            travel: self.travel,
+        }
+    }
+}
+
+/// Steps 1–3 of the servo step for one axis at cycle `k` (shared by [`Engine::step`] and
+/// the monomorphized [`crate::batch::MonoAxis`]): the encoder reads `position_m`, the
+/// controller follows the trajectory's setpoint at the slider (joint units × `scale_m`,
+/// exact for 1), its effort is clamped to [−1, 1] (0 if not finite), and the drive scheme
+/// turns it into the cycle's waveform.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn command(
+    encoder: &mut Encoder,
+    trajectory: &Trajectory,
+    controller: &mut dyn Controller,
+    drive: &mut dyn DriveScheme,
+    clock: &ServoClock,
+    k: u64,
+    scale_m: Real,
+    max_amplitude_n: Real,
+    position_m: Real,
+) -> Command {
+    let period = clock.servo_period_s();
+    let encoder_m = encoder.sample(position_m);
+    let setpoint = trajectory.setpoint(clock.cycle_start_s(k));
+    let at_slider = Setpoint {
+        position_m: setpoint.position_m * scale_m,
+        velocity_m_s: setpoint.velocity_m_s * scale_m,
+        acceleration_m_s2: setpoint.acceleration_m_s2 * scale_m,
+    };
+    let effort = controller
+        .effort(&at_slider, encoder_m, period)
+        .clamp(-1.0, 1.0);
+    let effort = if effort.is_finite() { effort } else { 0.0 };
+    Command {
+        setpoint,
+        at_slider,
+        encoder_m,
+        effort,
+        waveform: drive.waveform(effort, k, clock, max_amplitude_n),
+    }
+}
+
+/// What [`command`] decided for one axis and cycle.
+pub(crate) struct Command {
+    /// The trajectory's setpoint [joint units].
+    pub setpoint: Setpoint,
+    /// The setpoint at the slider [m].
+    pub at_slider: Setpoint,
+    /// The encoder's reading [m at the slider].
+    pub encoder_m: Real,
+    /// The controller's effort, clamped to [−1, 1].
+    pub effort: Real,
+    /// The drive scheme's waveform for the cycle.
+    pub waveform: Waveform,
+}
+
 impl Axis {
     /// The drive scheme's registered name (`"dsdf"`).
     pub fn drive_name(&self) -> &'static str {
@@ -215,38 +283,30 @@ impl Engine {
     /// allocations per call (see [`crate::stack`]).
     pub fn step<S: TraceSink + ?Sized>(&mut self, sink: &mut S) {
         let k = self.cycle;
-        let t_k = self.clock.cycle_start_s(k);
         let period = self.clock.servo_period_s();
         let wants_substeps = sink.wants_substeps();
         for (i, axis) in self.axes.iter_mut().enumerate() {
             let s = axis.scale_m;
-            // 1. Encoder (at the slider; a rotary axis' encoder reads its ring).
-            let encoder_m = axis.encoder.sample(axis.state.position_m);
-            // 2. Controller (at the slider: joint units × s, exact for s = 1).
-            let setpoint = axis.trajectory.setpoint(t_k);
-            let at_slider = Setpoint {
-                position_m: setpoint.position_m * s,
-                velocity_m_s: setpoint.velocity_m_s * s,
-                acceleration_m_s2: setpoint.acceleration_m_s2 * s,
-            };
-            let effort = axis
-                .controller
-                .effort(&at_slider, encoder_m, period)
-                .clamp(-1.0, 1.0);
-            let effort = if effort.is_finite() { effort } else { 0.0 };
-            // 3. Drive scheme.
-            let waveform: Waveform =
-                axis.drive
-                    .waveform(effort, k, &self.clock, axis.max_amplitude_n);
+            // 1.–3. Encoder, controller, drive scheme.
+            let Command {
+                setpoint,
+                at_slider,
+                encoder_m,
+                effort,
+                waveform,
+            } = command(
+                &mut axis.encoder,
+                &axis.trajectory,
+                axis.controller.as_mut(),
+                axis.drive.as_mut(),
+                &self.clock,
+                k,
+                s,
+                axis.max_amplitude_n,
+                axis.state.position_m,
+            );
             // 4. Motor, contacts, slider, vibrator over N_sub substeps.
-            let input = CycleInput {
-                clock: self.clock,
-                cycle: k,
-                moving_mass_kg: axis.load.moving_mass_kg,
-                external_force_n: axis.load.external_force_n,
-                guide_normal_load_n: axis.load.guide_normal_load_n,
-                travel: axis.load.travel,
-            };
+            let input = axis.load.cycle_input(self.clock, k);
             let contacts = Contacts {
                 drive: axis.friction.as_mut(),
                 guide: axis.guide.as_mut(),
