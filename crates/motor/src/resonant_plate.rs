@@ -400,6 +400,7 @@ impl ResonantPlate {
                 self.state.cycle = RockingCycle::new(self.state.zoh, n);
             }
             self.state.modes.size_grid(n);
+            self.state.grid.resize(n);
         }
         if self.contact == ContactKind::Tip && self.state.body.is_none() {
             self.state.body = Some(self.normal_contact().rest());
@@ -440,7 +441,6 @@ impl ResonantPlate {
             held: held_last,
             ..
         } = &mut self.state;
-        grid.resize(n);
         let LumpedGrid {
             wa: force,
             wb,
