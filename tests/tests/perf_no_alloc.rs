@@ -3,47 +3,19 @@
 //! (both speeds, quiet and with a sink that takes every substep frame) and of the XY stage,
 //! on the engine without the rigid stack (rapier's own per-step allocations are the
 //! `stack_no_alloc` test's). One test function: the counter is global to the process.
-#![allow(unsafe_code)] // a counting GlobalAlloc needs `unsafe impl`
 
+mod alloc_support;
 mod perf_support;
 
+use alloc_support::count;
 use perf_support::case_stage;
 use resodrive::core::{AxisFrame, Real, SubstepFrame, TraceSink};
 use resodrive::sim::bench_cases::{DRIVES, LAWS, ramp};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::trajectory::circle_smooth;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-
-struct Counting;
-
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: alloc_support::Counting = alloc_support::Counting;
 
 /// Takes every frame, keeps a running sum (so nothing is optimized away).
 #[derive(Default)]
@@ -61,18 +33,9 @@ impl TraceSink for Frames {
     }
 }
 
-fn count<S: TraceSink>(engine: &mut Engine, sink: &mut S, steps: u64) -> u64 {
-    ALLOCATIONS.store(0, Ordering::Relaxed);
-    COUNTING.store(true, Ordering::Relaxed);
-    for _ in 0..steps {
-        engine.step(sink);
-    }
-    COUNTING.store(false, Ordering::Relaxed);
-    ALLOCATIONS.load(Ordering::Relaxed)
-}
-
 #[test]
 fn no_servo_step_allocates() {
+    alloc_support::assert_counting();
     let mut checked = 0;
     for law in LAWS {
         for drive in DRIVES {
