@@ -1,0 +1,160 @@
+//! Shared helpers of the axis, CLI and plugin tests: paths of the workspace, the stage
+//! files, and the `resodrive` binary (built on first use with the test's own profile).
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+use std::time::SystemTime;
+
+/// Plugins that modules of this test binary register for their own use (`perf_dispatch`'s
+/// `test_no_shortcut` law): in the binary's registry, not resodrive's.
+pub const TEST_PLUGINS: &[&str] = &["test_no_shortcut"];
+
+/// The workspace root (the parent of this crate's directory).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ sits in the workspace")
+        .to_path_buf()
+}
+
+/// `stages/piline-single-axis.toml`: the one-axis PILine stage of issue 3.
+pub fn piline_stage() -> PathBuf {
+    workspace_root().join("stages/piline-single-axis.toml")
+}
+
+/// A file in `tests/data/`.
+pub fn data_file(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("data")
+        .join(name)
+}
+
+/// The `resodrive` binary of this build's profile: `target/<profile>/resodrive`, found from
+/// this test executable (`target/<profile>/deps/<test>-<hash>`).
+///
+/// `env!("CARGO_BIN_EXE_…")` only exists for binaries of the test's own package, and the
+/// binary lives in the `resodrive` package. When it is missing or older than a source file
+/// of the workspace (`crates/`, `plugins/`, the manifests, the lock file), the first call
+/// runs `cargo build -p resodrive --profile <profile>` into the same target directory.
+/// After `cargo test --workspace` the binary is fresh and nothing is built (building it
+/// alone would resolve features for `resodrive` only and rebuild it needlessly).
+pub fn binary() -> &'static Path {
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| {
+        let exe = std::env::current_exe().expect("path of the test executable");
+        let profile_dir = exe
+            .parent()
+            .and_then(Path::parent)
+            .expect("target/<profile>/deps/<test>")
+            .to_path_buf();
+        let target_dir = profile_dir
+            .parent()
+            .expect("target/<profile>")
+            .to_path_buf();
+        let profile = match profile_dir.file_name().and_then(|n| n.to_str()) {
+            Some("debug") => "dev".to_string(),
+            Some(name) => name.to_string(),
+            None => panic!("cannot tell the profile from {}", profile_dir.display()),
+        };
+        let bin = profile_dir.join(format!("resodrive{}", std::env::consts::EXE_SUFFIX));
+        if modified(&bin).is_some_and(|built| built >= newest_source()) {
+            return bin;
+        }
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+        let status = Command::new(cargo)
+            .args([
+                "build",
+                "--quiet",
+                "-p",
+                "resodrive",
+                "--profile",
+                &profile,
+                "--manifest-path",
+            ])
+            .arg(workspace_root().join("Cargo.toml"))
+            .env("CARGO_TARGET_DIR", &target_dir)
+            .status()
+            .expect("run cargo build -p resodrive");
+        assert!(
+            status.success(),
+            "cargo build -p resodrive --profile {profile} failed"
+        );
+        assert!(bin.is_file(), "{} missing after the build", bin.display());
+        bin
+    })
+}
+
+fn modified(path: &Path) -> Option<SystemTime> {
+    std::fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+/// The newest modification time of the files the binary is built from.
+fn newest_source() -> SystemTime {
+    fn walk(dir: &Path, newest: &mut SystemTime) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                walk(&path, newest);
+            } else if let Some(t) = modified(&path) {
+                *newest = (*newest).max(t);
+            }
+        }
+    }
+    let root = workspace_root();
+    let mut newest = SystemTime::UNIX_EPOCH;
+    for file in ["Cargo.toml", "Cargo.lock"] {
+        if let Some(t) = modified(&root.join(file)) {
+            newest = newest.max(t);
+        }
+    }
+    for dir in ["crates", "plugins"] {
+        walk(&root.join(dir), &mut newest);
+    }
+    newest
+}
+
+/// Runs `resodrive ARGS…` from the workspace root, standard input closed.
+pub fn resodrive<I, S>(args: I) -> Output
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
+    Command::new(binary())
+        .args(args)
+        .current_dir(workspace_root())
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("run resodrive")
+}
+
+/// Standard output as text.
+pub fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Standard error as text.
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Runs `resodrive ARGS…`, asserts exit status 0 and parses standard output as JSON.
+pub fn resodrive_json<I, S>(args: I) -> serde_json::Value
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
+    let out = resodrive(args);
+    assert!(
+        out.status.success(),
+        "resodrive failed ({:?}): {}",
+        out.status.code(),
+        stderr(&out)
+    );
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(&out)))
+}

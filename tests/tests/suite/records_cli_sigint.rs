@@ -1,0 +1,151 @@
+//! Ctrl-C in the middle of a long recorded run: the run stops at a servo boundary, the MCAP
+//! is closed (summary, footer, metrics) and renamed into place, stderr says where it
+//! stopped, the exit status is 130; the file holds exactly the cycles it says.
+
+use crate::common;
+use crate::records_cli_support;
+
+use records_cli_support::*;
+use std::io::Read;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const DURATION_S: f64 = 60.0;
+
+/// Sends SIGINT with the system's `kill` (the workspace forbids `unsafe`, so no `libc::kill`).
+fn interrupt(child: &Child) {
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("run kill -INT");
+    assert!(status.success(), "kill -INT {} failed", child.id());
+}
+
+/// Waits up to `limit` for the child; kills it and panics after that.
+fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::ExitStatus {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("try_wait") {
+            return status;
+        }
+        if start.elapsed() > limit {
+            child.kill().ok();
+            child.wait().ok();
+            panic!("{what}: still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
+    let dir = scratch_dir("sigint");
+    let target = dir.join("long.mcap");
+    let partial = dir.join("long.mcap.partial");
+    let stage = stage();
+    let mut child = Command::new(common::binary())
+        .args(["run", stage.to_str().expect("UTF-8 path")])
+        .args(["--duration-s", &DURATION_S.to_string()])
+        .args(["--mcap", "long.mcap"])
+        .current_dir(&dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start resodrive");
+
+    // Wait until the servo loop is writing: the .partial exists and has grown by whole chunks.
+    let start = Instant::now();
+    let mut first_size = None;
+    loop {
+        let size = std::fs::metadata(&partial).map(|m| m.len()).unwrap_or(0);
+        match first_size {
+            None if size > 0 => first_size = Some(size),
+            Some(first) if size > first => break,
+            _ => {}
+        }
+        if let Some(status) = child.try_wait().expect("try_wait") {
+            panic!("resodrive ended ({status}) before it could be interrupted");
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "{} did not grow within 2 minutes (size {size})",
+            partial.display()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(
+        !target.exists(),
+        "the file is staged under .partial while running"
+    );
+    interrupt(&child);
+    let status = wait_for(&mut child, Duration::from_secs(60), "after SIGINT");
+    let mut stderr = String::new();
+    child
+        .stderr
+        .take()
+        .expect("stderr")
+        .read_to_string(&mut stderr)
+        .expect("read stderr");
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "exit 130 after SIGINT; stderr: {stderr}"
+    );
+
+    // "interrupted at t = 1.234500 s (servo cycle 24690 of 1200000); files closed: …"
+    let total = cycles_for(DURATION_S);
+    let cycle: u64 = stderr
+        .split("servo cycle ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("stderr says where it stopped: {stderr}"));
+    assert!(stderr.contains("interrupted at t = "), "{stderr}");
+    assert!(stderr.contains(&format!("of {total})")), "{stderr}");
+    assert!(stderr.contains("long.mcap"), "names the file: {stderr}");
+    assert!(
+        cycle > 0 && cycle < total,
+        "stopped at cycle {cycle} of {total}"
+    );
+    let t_s: f64 = stderr
+        .split("interrupted at t = ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .expect("time in stderr");
+    assert!(
+        (t_s - cycle as f64 / servo_rate_hz()).abs() < 1e-6,
+        "t = {t_s} s at cycle {cycle}"
+    );
+
+    // Renamed into place, valid, and holding exactly the cycles run.
+    assert!(!partial.exists(), ".partial renamed away");
+    let bytes = std::fs::read(&target).expect("the MCAP is in place");
+    let summary = resodrive::record::mcap::Summary::read(&bytes)
+        .expect("summary parses")
+        .expect("a closed file has a summary");
+    let messages = messages(&bytes);
+    let counts = counts(&messages);
+    assert_eq!(
+        counts.get("/resodrive/x/servo").copied(),
+        Some(cycle),
+        "{counts:?}"
+    );
+    assert_eq!(
+        summary.stats.as_ref().expect("statistics").message_count,
+        messages.len() as u64
+    );
+    let last = messages.last().expect("messages");
+    assert_eq!(last.topic, "/resodrive/metrics");
+    let metrics: serde_json::Value = serde_json::from_str(&last.text).expect("metrics JSON");
+    assert_eq!(metrics["interrupted"], true);
+    assert_eq!(metrics["servo_steps"], cycle);
+    let period_ns = (1e9 / servo_rate_hz()).round() as u64;
+    assert_eq!(
+        last.log_time,
+        cycle * period_ns,
+        "metrics at the last servo time"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
