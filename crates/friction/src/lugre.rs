@@ -89,10 +89,99 @@ impl LuGre {
                 )
     }
 
+    /// The constants of [`Self::slow_step`] for substep `h_s` [s], or `None` where it does not
+    /// apply (δ ≠ 2, μs = 0, or v_s so small that v_s⁻⁶ overflows). Functions of the
+    /// parameters and `h` only, so a substep loop computes them once.
+    #[inline(always)]
+    fn slow_constants(&self, h_s: Real) -> Option<SlowConstants> {
+        let mu_s = self.mu_static;
+        let vs = self.stribeck_velocity_m_s;
+        if self.stribeck_exponent != 2.0 || !(mu_s > 0.0) {
+            return None;
+        }
+        // F_s/g = 1/(1 − β u), β = (μs − μd)/μs, u = 1 − e^{−x} = x − x²/2 + x³/6 − …,
+        // x = (v/v_s)²: 1 + βx + (β² − β/2)x² + (β/6 − β² + β³)x³ + c4 x⁴, |c4| < 0.05 for
+        // β ∈ [0, 1], so below x = 2⁻¹³ the omitted term is under 2⁻⁵⁶ (an eighth of an ulp).
+        let beta = (mu_s - self.mu_dynamic) / mu_s;
+        let q = 1.0 / (vs * vs); // the coefficients in w = v² rather than x: one product less
+        let c3 = (beta * (1.0 / 6.0) - beta * beta + beta * beta * beta) * (q * q * q);
+        c3.is_finite().then(|| SlowConstants {
+            c1: beta * q,
+            c2: (beta * beta - 0.5 * beta) * (q * q),
+            c3,
+            w_max: SMALL_ARGUMENT * (vs * vs),
+            rate_per_n: self.sigma0_n_per_m * h_s / mu_s,
+        })
+    }
+
+    /// `F_s/g(v) − 1` for `w = v² <` [`SlowConstants::w_max`] (the Stribeck level's inverse
+    /// as a cubic in `w`: no division, no `exp`).
+    #[inline(always)]
+    fn slow_level_excess(slow: &SlowConstants, w: Real) -> Real {
+        slow.c1 * w + (w * w) * (slow.c2 + slow.c3 * w)
+    }
+
+    /// One slow-sliding step: `a = σ0|v|h/g < 2⁻¹³` (`None` otherwise), from `z` (already
+    /// limited) at velocity `v` (`speed = |v|`, `w = v²`), `rate = σ0 h/F_s`. Returns
+    /// `(z_end, step-mean force)`, the exact frozen-`v` solution written without `z_ss` so
+    /// the velocity → force chain is short: `(z_ss − z)·a = h v − z a`,
+    /// `z_end = z + (h v − z a) φ(a)`, `z_mean = z + (h v − z a) ψ(a)`, and the force
+    /// `σ0 z_mean + σ1 (z_end − z)/h + σ2 v = σ0 z + σ2 v + (h v − z a) K(a)` with
+    /// `K = σ0 ψ + (σ1/h) φ` as one cubic in `a` (φ, ψ: `relax_phi_small`,
+    /// `relax_psi_small`). `a` itself is `σ0 h |v|/F_s · F_s/g`, the second factor from
+    /// [`Self::slow_level_excess`]: the division by the load waits for the load only.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn slow_step(
+        &self,
+        slow: &SlowConstants,
+        z: Real,
+        v: Real,
+        speed: Real,
+        w: Real,
+        rate: Real,
+        h: Real,
+    ) -> Option<(Real, Real)> {
+        let excess = Self::slow_level_excess(slow, w);
+        let base = rate * speed; // a at F_s: known early
+        let a = base + base * excess;
+        if !(a < SMALL_ARGUMENT) {
+            return None;
+        }
+        let z_base = z * base;
+        let d = h * v - (z_base + z_base * excess);
+        let sigma0 = self.sigma0_n_per_m;
+        let (s0, s1) = (sigma0, self.sigma1_n_s_per_m / h);
+        let k0 = 0.5 * s0 + s1;
+        let k1 = s0 * (1.0 / 6.0) + 0.5 * s1;
+        let k2 = s0 * (1.0 / 24.0) + s1 * (1.0 / 6.0);
+        let k3 = s0 * (1.0 / 120.0) + s1 * (1.0 / 24.0);
+        // d·K as d·k0 − (d·a)(k1 − k2 a + k3 a²): the large term does not wait for the
+        // polynomial.
+        let tail = k1 - a * (k2 - k3 * a);
+        Some((
+            z + d * relax_phi_small(a),
+            ((sigma0 * z + self.sigma2_n_s_per_m * v) + d * k0) - (d * a) * tail,
+        ))
+    }
+
     /// Sets the bristle deflection z [m] (e.g. to start a test from a loaded state).
     pub fn set_deflection(&mut self, z_m: Real) {
         self.z = z_m;
     }
+}
+
+/// Constants of [`LuGre::slow_step`] (functions of the parameters and the substep).
+#[derive(Clone, Copy, Debug)]
+struct SlowConstants {
+    /// Coefficients of `F_s/g − 1 = c1 w + c2 w² + c3 w³`, `w = v²` [s²/m², s⁴/m⁴, s⁶/m⁶].
+    c1: Real,
+    c2: Real,
+    c3: Real,
+    /// `w` below which the cubic holds: `2⁻¹³ v_s²` [m²/s²].
+    w_max: Real,
+    /// `σ0 h/μs` [N s/m]: `σ0 h/F_s = rate_per_n/N` [s/m] at load `N`.
+    rate_per_n: Real,
 }
 
 #[typetag::serde(name = "lugre")]
@@ -118,52 +207,30 @@ impl FrictionLaw for LuGre {
         }
         let h = input.dt_s;
         let speed = v.abs();
-        let r = speed * (1.0 / self.stribeck_velocity_m_s);
-        let g = if self.stribeck_exponent == 2.0 && r * r < SMALL_ARGUMENT {
-            // Slow sliding: g = F_c + (F_s − F_c) e^{−x}, x = (v/v_s)², with e^{−x} as the
-            // cubic of `exp_neg` and F_s folded in, (F_s − ΔF x) + ΔF x² (1/2 − x/6): two
-            // dependent levels less on the velocity → force chain (issue 7).
-            let x = r * r;
-            let f_static = self.mu_static * n;
-            let span = f_static - self.mu_dynamic * n;
-            (f_static - span * x) + (span * (x * x)) * (0.5 - x * (1.0 / 6.0))
-        } else {
-            self.level(speed, n)
-        };
+        let w = v * v;
+        // Slow sliding, the servo step's usual case (|v| ≪ v_s and σ0|v|h/g ≪ 1): a short
+        // velocity → force chain without a division (issue 7, `slow_step`).
+        if let Some(slow) = self.slow_constants(h)
+            && w < slow.w_max
+        {
+            let rate = slow.rate_per_n / n; // σ0 h/F_s [s/m]: waits for the load, not for v
+            if let Some(out) = self.slow_step(&slow, z, v, speed, w, rate, h) {
+                self.z = out.0;
+                return ContactOutput {
+                    friction_force_n: out.1,
+                    stuck: false,
+                };
+            }
+        }
+        let g = self.level(speed, n);
         // The relaxation ż = λ(z_ss − z), λ = σ0|v|/g, over the step: a = λh.
         let a = sigma0 * h * speed / g;
-        let (z_end, force) = if a < SMALL_ARGUMENT {
-            // Slow sliding (|v| ≪ g/(σ0 h), always the case at µm/s): the same exact solution
-            // written without z_ss, so the velocity → force chain is short (issue 7):
-            // (z_ss − z)·a = h v − z a, z_end = z + (h v − z a) φ(a),
-            // z_mean = z + (h v − z a) ψ(a), and the force
-            // σ0 z_mean + σ1 (z_end − z)/h + σ2 v = σ0 z + σ2 v + (h v − z a) K(a) with
-            // K = σ0 ψ + (σ1/h) φ as one cubic in a (φ, ψ: `relax_phi_small`, `relax_psi_small`).
-            let d = h * v - z * a;
-            let (s0, s1) = (sigma0, self.sigma1_n_s_per_m / h);
-            let k0 = 0.5 * s0 + s1;
-            let k1 = s0 * (1.0 / 6.0) + 0.5 * s1;
-            let k2 = s0 * (1.0 / 24.0) + s1 * (1.0 / 6.0);
-            let k3 = s0 * (1.0 / 120.0) + s1 * (1.0 / 24.0);
-            // d·K as d·k0 − (d·a)(k1 − k2 a + k3 a²): the large term does not wait for the
-            // polynomial.
-            let tail = k1 - a * (k2 - k3 * a);
-            (
-                z + d * relax_phi_small(a),
-                ((sigma0 * z + self.sigma2_n_s_per_m * v) + d * k0) - (d * a) * tail,
-            )
-        } else {
-            // Divisions by constants of the run (σ0, h) written as reciprocals, which a
-            // substep loop hoists: within an ulp each.
-            let z_ss = g.copysign(v) * (1.0 / sigma0);
-            let (z_end, z_mean) = exp_relax(z, z_ss, a);
-            (
-                z_end,
-                sigma0 * z_mean
-                    + (self.sigma1_n_s_per_m / h) * (z_end - z)
-                    + self.sigma2_n_s_per_m * v,
-            )
-        };
+        // Divisions by constants of the run (σ0, h) written as reciprocals, which a substep
+        // loop hoists: within an ulp each.
+        let z_ss = g.copysign(v) * (1.0 / sigma0);
+        let (z_end, z_mean) = exp_relax(z, z_ss, a);
+        let force =
+            sigma0 * z_mean + (self.sigma1_n_s_per_m / h) * (z_end - z) + self.sigma2_n_s_per_m * v;
         self.z = z_end;
         ContactOutput {
             friction_force_n: force,
@@ -204,5 +271,124 @@ impl FrictionLaw for LuGre {
 
     fn clone_box(&self) -> Box<dyn FrictionLaw> {
         Box::new(self.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fixed xorshift sample in [0, 1).
+    fn uniform(seed: &mut u64) -> Real {
+        *seed ^= *seed << 13;
+        *seed ^= *seed >> 7;
+        *seed ^= *seed << 17;
+        (*seed >> 11) as Real / (1u64 << 53) as Real
+    }
+
+    fn law(mu_static: Real, mu_dynamic: Real, stribeck_velocity_m_s: Real) -> LuGre {
+        LuGre {
+            mu_static,
+            mu_dynamic,
+            sigma0_n_per_m: 1e7,
+            sigma1_n_s_per_m: 3.5e3,
+            sigma2_n_s_per_m: 20.0,
+            stribeck_velocity_m_s,
+            stribeck_exponent: 2.0,
+            z: 0.0,
+        }
+    }
+
+    /// The cubic for F_s/g against libm's exponential, over the whole slow range
+    /// (log-uniform w from 1e-30 w_max, and the edges), for β from 0 to 1 and v_s over four
+    /// decades: within 4 ulp (a wrong x³ coefficient is off by ~1e-14 at the top, 50 ulp).
+    #[test]
+    fn slow_level_matches_the_exponential() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15;
+        let mut worst: Real = 0.0;
+        for (mu_s, mu_d) in [(0.3, 0.3), (0.3, 0.2), (1.5, 1.0), (0.4, 0.1), (0.3, 0.0)] {
+            for vs in [1e-5, 1e-3, 3e-2, 0.1] {
+                let lugre = law(mu_s, mu_d, vs);
+                let slow = lugre.slow_constants(1e-7).expect("δ = 2, μs > 0");
+                let mut ws: Vec<Real> = (0..20_000)
+                    .map(|_| slow.w_max * 10.0_f64.powf(-30.0 * uniform(&mut seed)))
+                    .collect();
+                ws.extend([0.0, Real::from_bits(slow.w_max.to_bits() - 1)]);
+                for w in ws {
+                    let x = w / (vs * vs);
+                    let n = 10.0;
+                    let g = mu_d * n + (mu_s - mu_d) * n * (-x).exp();
+                    let exact = mu_s * n / g;
+                    let got = 1.0 + LuGre::slow_level_excess(&slow, w);
+                    let spacing = Real::from_bits(exact.to_bits() + 1) - exact;
+                    worst = worst.max((got - exact).abs() / spacing);
+                }
+            }
+        }
+        assert!(worst <= 4.0, "F_s/g off by {worst} ulp");
+    }
+
+    /// No slow path where its constants do not exist.
+    #[test]
+    fn slow_path_declines_other_shapes() {
+        let mut lugre = law(0.3, 0.2, 1e-3);
+        lugre.stribeck_exponent = 1.0;
+        assert!(lugre.slow_constants(1e-7).is_none());
+        let frictionless = law(0.0, 0.0, 1e-3);
+        assert!(frictionless.slow_constants(1e-7).is_none());
+        let tiny = law(0.3, 0.2, 1e-60); // v_s⁻⁶ overflows
+        assert!(tiny.slow_constants(1e-7).is_none());
+    }
+
+    /// The slow step against the textbook frozen-v solution (z_ss, e^{−a} from libm, the
+    /// step mean from ψ's series), over random slow velocities, deflections around z_ss,
+    /// loads and both directions: force and end deflection within 1e-13 of the terms that
+    /// make them up.
+    #[test]
+    fn slow_step_matches_the_exact_solution() {
+        let mut seed = 0x2545_f491_4f6c_dd1d;
+        let h = 1.0 / (20_000.0 * 256.0);
+        let mut taken = 0;
+        for _ in 0..20_000 {
+            let mut lugre = law(0.3, 0.2, 1e-3);
+            let n = 2.0 + 18.0 * uniform(&mut seed);
+            let slow = lugre.slow_constants(h).unwrap();
+            let speed = slow.w_max.sqrt() * 10.0_f64.powf(-6.0 * uniform(&mut seed));
+            let v = if uniform(&mut seed) < 0.5 {
+                -speed
+            } else {
+                speed
+            };
+            let x = (v / 1e-3) * (v / 1e-3);
+            let g = 0.2 * n + 0.1 * n * (-x).exp();
+            let z_ss = g.copysign(v) / 1e7;
+            let z = z_ss * (0.5 + uniform(&mut seed));
+            lugre.z = z;
+            let z = limit(z, 0.3 * n * (1.0 / 1e7)); // as the law: |z| ≤ F_s/σ0
+            let out = lugre.step(&ContactInput {
+                velocity_m_s: v,
+                normal_load_n: n,
+                applied_force_n: 0.0,
+                mass_kg: 0.3,
+                dt_s: h,
+            });
+            let a = 1e7 * speed * h / g;
+            assert!(a < SMALL_ARGUMENT);
+            taken += 1;
+            let phi = -(-a).exp_m1() / a;
+            let psi = 0.5 - a / 6.0 + a * a / 24.0 - a * a * a / 120.0 + a.powi(4) / 720.0;
+            let gap = z_ss - z;
+            let z_end = z + gap * a * phi;
+            // The mean and the rate from their increments (z_end − z would round at ulp(z)).
+            let force = 1e7 * (z + gap * a * psi) + (3.5e3 / h) * (gap * a * phi) + 20.0 * v;
+            let scale = 1e7 * z.abs() + (3.5e3 / h) * (gap * a).abs() + 20.0 * speed;
+            assert!(
+                (out.friction_force_n - force).abs() <= 1e-13 * scale,
+                "v = {v}, z = {z}: {} vs {force}",
+                out.friction_force_n
+            );
+            assert!((lugre.z - z_end).abs() <= 1e-13 * (z.abs() + (gap * a).abs()));
+        }
+        assert_eq!(taken, 20_000);
     }
 }

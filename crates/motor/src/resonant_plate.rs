@@ -274,14 +274,23 @@ struct LumpedGrid {
     wb: Vec<Real>,
     /// The normal reading, then the normal load N [N].
     wy: Vec<Real>,
-    /// Moment on the vibrator [N m].
+    /// Drive friction of each substep [N] during the slider pass, then the moment on the
+    /// vibrator [N m].
     moment: Vec<Real>,
+    /// Guide friction of each substep [N].
+    guide: Vec<Real>,
 }
 
 impl LumpedGrid {
     fn resize(&mut self, n: usize) {
         if self.wa.len() != n {
-            for v in [&mut self.wa, &mut self.wb, &mut self.wy, &mut self.moment] {
+            for v in [
+                &mut self.wa,
+                &mut self.wb,
+                &mut self.wy,
+                &mut self.moment,
+                &mut self.guide,
+            ] {
                 *v = vec![0.0; n];
             }
         }
@@ -446,6 +455,7 @@ impl ResonantPlate {
             wb,
             wy: normal,
             moment,
+            guide: guide_n,
         } = grid;
         // 1. The modes at every substep (independent of the slider in the lumped model):
         // then wa becomes F_acx and wy the normal load N, in place.
@@ -500,16 +510,15 @@ impl ResonantPlate {
         // known without calling the laws: friction = push, guide 0, the slider at rest. The
         // run takes exactly the values `Slider::step` would (perf_dispatch test: bit for bit
         // against a law that declines the shortcut), at a fraction of the cost.
-        let moment = &mut moment[..n];
+        // The loop stores each substep's drive friction (in `moment`) and guide friction; their
+        // sums and the moments follow in vectorized passes after it.
+        let (moment, guide_n) = (&mut moment[..n], &mut guide_n[..n]);
         let mut shown = *rocking;
         let mut cursor = TextureCursor::default();
         let guide_holds = guide
             .holding_capacity_n(input.guide_normal_load_n)
             .is_some();
         let mut held = *held_last && guide_holds;
-        // Friction and guide sums in four lanes (by substep index, in both paths).
-        let mut friction = [0.0; 4];
-        let mut guide_sum = [0.0; 4];
         let mut j = 0;
         while j < n {
             if held {
@@ -534,12 +543,10 @@ impl ResonantPlate {
                     // As Slider::step: drive friction = applied − guide estimate (0), the
                     // guide sees applied − friction = 0 and holds 0.
                     let friction_n = push - 0.0;
-                    let guide_n = push - friction_n;
-                    moment[j] = (f_acx - friction_n) * lever;
-                    friction[j % 4] += friction_n;
-                    guide_sum[j % 4] += guide_n;
+                    moment[j] = friction_n;
+                    guide_n[j] = push - friction_n;
                     if want {
-                        zoh.step(&mut shown, moment[j]);
+                        zoh.step(&mut shown, (f_acx - friction_n) * lever);
                         probe.substep(&SubstepFrame {
                             t_s: t0 + (j + 1) as Real * h,
                             position_m: state.position_m + 0.0,
@@ -548,7 +555,7 @@ impl ResonantPlate {
                             drive_force_n: f_acx,
                             normal_load_n: load,
                             friction_n,
-                            guide_friction_n: guide_n,
+                            guide_friction_n: guide_n[j],
                             vibrator_angle_rad: shown.angle_rad,
                         });
                     }
@@ -565,22 +572,25 @@ impl ResonantPlate {
             let (f_acx, load) = (force[j], normal[j]);
             let v = state.velocity_m_s;
             let push = f_acx + input.external_force_n;
-            let dir = if v != 0.0 { v } else { push };
-            let mut factor = asymmetry_factor(dir, asym);
+            // The direction matters only to an asymmetric contact (a constant of the run).
+            let mut factor = if asym != 0.0 {
+                asymmetry_factor(if v != 0.0 { v } else { push }, asym)
+            } else {
+                1.0
+            };
             if varies {
                 factor *= (1.0 + texture.variation_cached(&mut cursor, state.position_m)).max(0.0);
             }
             let step = slider.step(state, f_acx, load * factor, &mut *drive, &mut *guide, h);
-            moment[j] = (f_acx - step.friction_n) * lever;
-            friction[j % 4] += step.friction_n;
-            guide_sum[j % 4] += step.guide_friction_n;
+            moment[j] = step.friction_n;
+            guide_n[j] = step.guide_friction_n;
             held = guide_holds
                 && v == 0.0
                 && step.drive_stuck
                 && state.velocity_m_s == 0.0
                 && slider.guide_estimate_n.get().to_bits() == 0; // +0 exactly
             if want {
-                zoh.step(&mut shown, moment[j]);
+                zoh.step(&mut shown, (f_acx - step.friction_n) * lever);
                 probe.substep(&SubstepFrame {
                     t_s: t0 + (j + 1) as Real * h,
                     position_m: state.position_m,
@@ -596,8 +606,11 @@ impl ResonantPlate {
             j += 1;
         }
         *held_last = held;
-        sums.friction = (friction[0] + friction[1]) + (friction[2] + friction[3]);
-        sums.guide = (guide_sum[0] + guide_sum[1]) + (guide_sum[2] + guide_sum[3]);
+        sums.friction = lanes::sum(moment);
+        sums.guide = lanes::sum(guide_n);
+        for (m, f) in moment.iter_mut().zip(&*force) {
+            *m = (f - *m) * lever;
+        }
         // 3. The rocking (eqs. 11–16) over the whole cycle under the substep moments.
         cycle.advance(rocking, moment);
         sums.tip_force = sums.drive - sums.friction;

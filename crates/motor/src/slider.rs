@@ -102,11 +102,15 @@ impl Slider {
             dt_s,
         });
         self.guide_estimate_n.set(guide_out.friction_force_n);
+        // `dt/m` hoisted by a substep loop. The drive friction enters last: the guide's force
+        // is known early (it needs only `v` while sliding), the drive's ends the velocity →
+        // friction → velocity chain, so it waits for one product and one subtraction.
+        let dt_per_m = dt_s / self.mass_kg;
         let v_new = if guide_out.stuck || drive_out.stuck {
             0.0
         } else {
-            v + (applied - drive_out.friction_force_n - guide_out.friction_force_n)
-                * (dt_s / self.mass_kg)
+            (v + (applied - guide_out.friction_force_n) * dt_per_m)
+                - drive_out.friction_force_n * dt_per_m
         };
         let mut x_new = state.position_m + 0.5 * (v + v_new) * dt_s;
         let mut v_new = v_new;
