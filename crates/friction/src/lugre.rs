@@ -1,8 +1,8 @@
 //! The LuGre bristle model (Canudas de Wit, Olsson, Åström, Lischinsky 1995).
 
 use crate::common::{
-    SMALL_ARGUMENT, default_stribeck_exponent, exp_relax, limit, relax_phi_small, sgn,
-    stribeck_decay, validate_common, validate_stribeck,
+    SMALL_ARGUMENT, default_stribeck_exponent, exp_relax, limit, sgn, stribeck_decay,
+    validate_common, validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};
@@ -89,36 +89,39 @@ impl LuGre {
                 )
     }
 
-    /// The constants of [`Self::slow_step`] for substep `h_s` [s], or `None` where it does not
-    /// apply (δ ≠ 2, μs = 0, or v_s so small that v_s⁻⁶ overflows). Functions of the
-    /// parameters and `h` only, so a substep loop computes them once.
+    /// The constants of [`Self::slow_step`] for substep `h_s` [s]; where it does not apply
+    /// (δ ≠ 2, μs = 0, or v_s so small that v_s⁻⁶ overflows) `w_max` is −1, which no `v²`
+    /// is below. Functions of the parameters and `h` only, so a substep loop computes them
+    /// once and a step pays one comparison for the whole test.
     #[inline(always)]
-    fn slow_constants(&self, h_s: Real) -> Option<SlowConstants> {
+    fn slow_constants(&self, h_s: Real) -> SlowConstants {
         let mu_s = self.mu_static;
         let vs = self.stribeck_velocity_m_s;
-        if self.stribeck_exponent != 2.0 || !(mu_s > 0.0) {
-            return None;
-        }
         // F_s/g = 1/(1 − β u), β = (μs − μd)/μs, u = 1 − e^{−x} = x − x²/2 + x³/6 − …,
         // x = (v/v_s)²: 1 + βx + (β² − β/2)x² + (β/6 − β² + β³)x³ + c4 x⁴, |c4| < 0.05 for
         // β ∈ [0, 1], so below x = 2⁻¹³ the omitted term is under 2⁻⁵⁶ (an eighth of an ulp).
         let beta = (mu_s - self.mu_dynamic) / mu_s;
         let q = 1.0 / (vs * vs); // the coefficients in w = v² rather than x: one product less
         let c3 = (beta * (1.0 / 6.0) - beta * beta + beta * beta * beta) * (q * q * q);
-        c3.is_finite().then(|| SlowConstants {
+        let applies = self.stribeck_exponent == 2.0 && mu_s > 0.0 && c3.is_finite();
+        SlowConstants {
             c1: beta * q,
             c2: (beta * beta - 0.5 * beta) * (q * q),
             c3,
-            w_max: SMALL_ARGUMENT * (vs * vs),
+            w_max: if applies {
+                SMALL_ARGUMENT * (vs * vs)
+            } else {
+                -1.0
+            },
             rate_per_n: self.sigma0_n_per_m * h_s / mu_s,
-        })
+        }
     }
 
     /// `F_s/g(v) − 1` for `w = v² <` [`SlowConstants::w_max`] (the Stribeck level's inverse
     /// as a cubic in `w`: no division, no `exp`).
     #[inline(always)]
     fn slow_level_excess(slow: &SlowConstants, w: Real) -> Real {
-        slow.c1 * w + (w * w) * (slow.c2 + slow.c3 * w)
+        (w * w).mul_add(slow.c3.mul_add(w, slow.c2), slow.c1 * w)
     }
 
     /// One slow-sliding step: `a = σ0|v|h/g < 2⁻¹³` (`None` otherwise), from `z` (already
@@ -144,24 +147,27 @@ impl LuGre {
     ) -> Option<(Real, Real)> {
         let excess = Self::slow_level_excess(slow, w);
         let base = rate * speed; // a at F_s: known early
-        let a = base + base * excess;
+        let a = base.mul_add(excess, base);
         if !(a < SMALL_ARGUMENT) {
             return None;
         }
         let z_base = z * base;
-        let d = h * v - (z_base + z_base * excess);
+        let d = h.mul_add(v, -z_base.mul_add(excess, z_base));
         let sigma0 = self.sigma0_n_per_m;
         let (s0, s1) = (sigma0, self.sigma1_n_s_per_m / h);
         let k0 = 0.5 * s0 + s1;
         let k1 = s0 * (1.0 / 6.0) + 0.5 * s1;
         let k2 = s0 * (1.0 / 24.0) + s1 * (1.0 / 6.0);
         let k3 = s0 * (1.0 / 120.0) + s1 * (1.0 / 24.0);
-        // d·K as d·k0 − (d·a)(k1 − k2 a + k3 a²): the large term does not wait for the
-        // polynomial.
-        let tail = k1 - a * (k2 - k3 * a);
+        let tail = (-a).mul_add((-k3).mul_add(a, k2), k1);
+        let phi = (a * a).mul_add(
+            (-a).mul_add(1.0 / 24.0, 1.0 / 6.0),
+            (-0.5f64).mul_add(a, 1.0),
+        );
+        let s = sigma0.mul_add(z, self.sigma2_n_s_per_m * v);
         Some((
-            z + d * relax_phi_small(a),
-            ((sigma0 * z + self.sigma2_n_s_per_m * v) + d * k0) - (d * a) * tail,
+            d.mul_add(phi, z),
+            (-(d * a)).mul_add(tail, d.mul_add(k0, s)),
         ))
     }
 
@@ -178,7 +184,8 @@ struct SlowConstants {
     c1: Real,
     c2: Real,
     c3: Real,
-    /// `w` below which the cubic holds: `2⁻¹³ v_s²` [m²/s²].
+    /// `w` below which the cubic holds: `2⁻¹³ v_s²` [m²/s²]; −1 where the slow step does not
+    /// apply.
     w_max: Real,
     /// `σ0 h/μs` [N s/m]: `σ0 h/F_s = rate_per_n/N` [s/m] at load `N`.
     rate_per_n: Real,
@@ -196,7 +203,8 @@ impl FrictionLaw for LuGre {
             return ContactOutput::default();
         }
         let sigma0 = self.sigma0_n_per_m;
-        let z = limit(self.z, self.mu_static * n * (1.0 / sigma0));
+        // |z| ≤ F_s/σ0, with μs/σ0 a constant of the run.
+        let z = limit(self.z, n * (self.mu_static / sigma0));
         let v = input.velocity_m_s;
         if v == 0.0 {
             self.z = z;
@@ -210,9 +218,8 @@ impl FrictionLaw for LuGre {
         let w = v * v;
         // Slow sliding, the servo step's usual case (|v| ≪ v_s and σ0|v|h/g ≪ 1): a short
         // velocity → force chain without a division (issue 7, `slow_step`).
-        if let Some(slow) = self.slow_constants(h)
-            && w < slow.w_max
-        {
+        let slow = self.slow_constants(h);
+        if w < slow.w_max {
             let rate = slow.rate_per_n / n; // σ0 h/F_s [s/m]: waits for the load, not for v
             if let Some(out) = self.slow_step(&slow, z, v, speed, w, rate, h) {
                 self.z = out.0;
@@ -309,7 +316,8 @@ mod tests {
         for (mu_s, mu_d) in [(0.3, 0.3), (0.3, 0.2), (1.5, 1.0), (0.4, 0.1), (0.3, 0.0)] {
             for vs in [1e-5, 1e-3, 3e-2, 0.1] {
                 let lugre = law(mu_s, mu_d, vs);
-                let slow = lugre.slow_constants(1e-7).expect("δ = 2, μs > 0");
+                let slow = lugre.slow_constants(1e-7);
+                assert!(slow.w_max > 0.0, "δ = 2, μs > 0");
                 let mut ws: Vec<Real> = (0..20_000)
                     .map(|_| slow.w_max * 10.0_f64.powf(-30.0 * uniform(&mut seed)))
                     .collect();
@@ -333,11 +341,11 @@ mod tests {
     fn slow_path_declines_other_shapes() {
         let mut lugre = law(0.3, 0.2, 1e-3);
         lugre.stribeck_exponent = 1.0;
-        assert!(lugre.slow_constants(1e-7).is_none());
+        assert!(lugre.slow_constants(1e-7).w_max < 0.0);
         let frictionless = law(0.0, 0.0, 1e-3);
-        assert!(frictionless.slow_constants(1e-7).is_none());
+        assert!(frictionless.slow_constants(1e-7).w_max < 0.0);
         let tiny = law(0.3, 0.2, 1e-60); // v_s⁻⁶ overflows
-        assert!(tiny.slow_constants(1e-7).is_none());
+        assert!(tiny.slow_constants(1e-7).w_max < 0.0);
     }
 
     /// The slow step against the textbook frozen-v solution (z_ss, e^{−a} from libm, the
@@ -352,7 +360,7 @@ mod tests {
         for _ in 0..20_000 {
             let mut lugre = law(0.3, 0.2, 1e-3);
             let n = 2.0 + 18.0 * uniform(&mut seed);
-            let slow = lugre.slow_constants(h).unwrap();
+            let slow = lugre.slow_constants(h);
             let speed = slow.w_max.sqrt() * 10.0_f64.powf(-6.0 * uniform(&mut seed));
             let v = if uniform(&mut seed) < 0.5 {
                 -speed
@@ -364,7 +372,7 @@ mod tests {
             let z_ss = g.copysign(v) / 1e7;
             let z = z_ss * (0.5 + uniform(&mut seed));
             lugre.z = z;
-            let z = limit(z, 0.3 * n * (1.0 / 1e7)); // as the law: |z| ≤ F_s/σ0
+            let z = limit(z, n * (0.3 / 1e7)); // as the law: |z| ≤ F_s/σ0
             let out = lugre.step(&ContactInput {
                 velocity_m_s: v,
                 normal_load_n: n,

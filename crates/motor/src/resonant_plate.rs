@@ -416,7 +416,71 @@ impl ResonantPlate {
         }
     }
 
+    /// One cycle of the lumped contact: [`Self::cycle_lumped_body`] compiled for AVX2 and FMA
+    /// where the CPU has them (checked at run time), else for the baseline. The laws' explicit
+    /// `mul_add`s are single-rounded either way (a libm call without FMA hardware), and the
+    /// compiler fuses nothing else, so both builds give the same bits. A contact without
+    /// texture, scatter or direction asymmetry (the common case) runs a loop built without
+    /// them.
+    // The one `unsafe` here: calling the AVX2/FMA build after checking the CPU has both.
+    #[allow(unsafe_code)]
+    #[inline(always)]
     fn cycle_lumped<D: FrictionLaw + ?Sized, G: FrictionLaw + ?Sized, const WANT: bool>(
+        &mut self,
+        input: &CycleInput,
+        state: &mut AxisState,
+        drive: &mut D,
+        guide: &mut G,
+        probe: &mut dyn SubstepProbe,
+    ) -> Sums {
+        let plain =
+            self.texture_amplitude == 0.0 && self.scatter == 0.0 && self.direction_asymmetry == 0.0;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2")
+        {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe {
+                if plain {
+                    self.cycle_lumped_fma::<D, G, WANT, true>(input, state, drive, guide, probe)
+                } else {
+                    self.cycle_lumped_fma::<D, G, WANT, false>(input, state, drive, guide, probe)
+                }
+            };
+        }
+        if plain {
+            self.cycle_lumped_body::<D, G, WANT, true>(input, state, drive, guide, probe)
+        } else {
+            self.cycle_lumped_body::<D, G, WANT, false>(input, state, drive, guide, probe)
+        }
+    }
+
+    /// [`Self::cycle_lumped_body`] compiled for AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn cycle_lumped_fma<
+        D: FrictionLaw + ?Sized,
+        G: FrictionLaw + ?Sized,
+        const WANT: bool,
+        const PLAIN: bool,
+    >(
+        &mut self,
+        input: &CycleInput,
+        state: &mut AxisState,
+        drive: &mut D,
+        guide: &mut G,
+        probe: &mut dyn SubstepProbe,
+    ) -> Sums {
+        self.cycle_lumped_body::<D, G, WANT, PLAIN>(input, state, drive, guide, probe)
+    }
+
+    /// The lumped cycle; `PLAIN`: no texture, no scatter, no direction asymmetry.
+    #[inline(always)]
+    fn cycle_lumped_body<
+        D: FrictionLaw + ?Sized,
+        G: FrictionLaw + ?Sized,
+        const WANT: bool,
+        const PLAIN: bool,
+    >(
         &mut self,
         input: &CycleInput,
         state: &mut AxisState,
@@ -437,8 +501,8 @@ impl ResonantPlate {
         let press = 2.0 * self.preload_n; // eq. 2: N = 2F_p − F_acy
         let reading = self.normal_load;
         let lever = self.rocking_lever_m();
-        let varies = self.texture_amplitude != 0.0 || self.scatter != 0.0;
-        let asym = self.direction_asymmetry;
+        let varies = !PLAIN && (self.texture_amplitude != 0.0 || self.scatter != 0.0);
+        let asym = if PLAIN { 0.0 } else { self.direction_asymmetry };
         let want = WANT;
         let PlateState {
             modes,

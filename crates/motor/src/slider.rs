@@ -109,8 +109,10 @@ impl Slider {
         let v_new = if guide_out.stuck || drive_out.stuck {
             0.0
         } else {
-            (v + (applied - guide_out.friction_force_n) * dt_per_m)
-                - drive_out.friction_force_n * dt_per_m
+            (-drive_out.friction_force_n).mul_add(
+                dt_per_m,
+                (applied - guide_out.friction_force_n).mul_add(dt_per_m, v),
+            )
         };
         let mut x_new = state.position_m + 0.5 * (v + v_new) * dt_s;
         let mut v_new = v_new;
