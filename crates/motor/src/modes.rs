@@ -617,31 +617,6 @@ impl ModeBank {
         // A lone oscillator (single-source drive, steady): its normal sum is a multiple of its
         // tangential one, c_y/c_x, so one evaluation serves both.
         let lone = live.len() == 1 && live[0].cx != 0.0;
-        // A group (electrode A's, B's, the normal sum) fed by one steady oscillator has a
-        // constant envelope |c u| (its phasor turns on the unit circle): no sums, no roots.
-        // DSDF's normal sum is one (only its oblique tone has c_y ≠ 0).
-        let mut steady: [Option<Real>; 3] = [None; 3];
-        if envelopes {
-            let mut feeds = [0usize; 3];
-            let mut last = [None; 3];
-            for o in live {
-                let g = if o.sign > 0.0 { 0 } else { 1 };
-                feeds[g] += 1;
-                last[g] = Some((o, o.cx));
-                if o.cy != 0.0 {
-                    feeds[2] += 1;
-                    last[2] = Some((o, o.cy));
-                }
-            }
-            for g in 0..3 {
-                if let (1, Some((o, c))) = (feeds[g], last[g])
-                    && !o.decaying
-                {
-                    let w = o.u.scale(c);
-                    steady[g] = Some((w.re * w.re + w.im * w.im).sqrt());
-                }
-            }
-        }
         let mut used = [false; 3];
         let Grid { tables, sums, .. } = &mut self.grid;
         let [ar, ai, br, bi, yr, yi] = sums;
@@ -657,22 +632,20 @@ impl ModeBank {
             };
             // The group sums take c·p; a group's first oscillator writes, the rest add.
             let c = [o.cx, o.cy];
-            if steady[g].is_none() {
-                accumulate(
-                    gr,
-                    gi,
-                    rr,
-                    ri,
-                    sr,
-                    si,
-                    o.u.scale(c[0]),
-                    o.v.scale(c[0]),
-                    o.decaying,
-                    used[g],
-                );
-            }
+            accumulate(
+                gr,
+                gi,
+                rr,
+                ri,
+                sr,
+                si,
+                o.u.scale(c[0]),
+                o.v.scale(c[0]),
+                o.decaying,
+                used[g],
+            );
             used[g] = true;
-            if o.cy != 0.0 && !lone && steady[2].is_none() {
+            if o.cy != 0.0 && !lone {
                 accumulate(
                     yr,
                     yi,
@@ -688,16 +661,13 @@ impl ModeBank {
                 used[2] = true;
             }
         }
-        let used_y = used[2] || steady[2].is_some();
-        for (out, (re, im), u, constant) in [
-            (&mut *wa, (&ar[..], &ai[..]), used[0], steady[0]),
-            (&mut *wb, (&br[..], &bi[..]), used[1], steady[1]),
-            (&mut *wy, (&yr[..], &yi[..]), used_y, steady[2]),
+        for (out, (re, im), u) in [
+            (&mut *wa, (&ar[..], &ai[..]), used[0]),
+            (&mut *wb, (&br[..], &bi[..]), used[1]),
+            (&mut *wy, (&yr[..], &yi[..]), used[2]),
         ] {
             if !u {
                 out.fill(0.0);
-            } else if let Some(e) = constant {
-                out.fill(e);
             } else if envelopes {
                 for ((w, r), i) in out.iter_mut().zip(re).zip(im) {
                     *w = (r * r + i * i).sqrt();
@@ -706,7 +676,7 @@ impl ModeBank {
                 out.copy_from_slice(im);
             }
         }
-        if lone && live[0].cy != 0.0 && steady[2].is_none() {
+        if lone && live[0].cy != 0.0 {
             let o = live[0];
             let ratio = if envelopes {
                 (o.cy / o.cx).abs()
