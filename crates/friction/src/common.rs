@@ -119,7 +119,10 @@ pub(crate) fn exp_relax(x: Real, target: Real, a: Real) -> (Real, Real) {
 /// Limits `|x| ≤ bound` without panicking on NaN (unlike `f64::clamp`).
 #[inline(always)]
 pub(crate) fn limit(x: Real, bound: Real) -> Real {
-    if x > bound {
+    // The usual case (within the bound) first: one comparison on the substep path.
+    if x.abs() <= bound {
+        x
+    } else if x > bound {
         bound
     } else if x < -bound {
         -bound
@@ -168,7 +171,9 @@ pub(crate) fn karnopp_step(
     // `dt/m` is a constant of the run: one division the compiler hoists out of a substep loop
     // (the slider's own update is written the same way, so the two share it).
     let v_next = v + (applied - friction) * (input.dt_s / input.mass_kg);
-    if v_next == 0.0 || (v_next > 0.0) != (v > 0.0) {
+    // Not strictly the same direction (v ≠ 0 here): at rest or across zero. A product that
+    // underflows (|v|·|v_next| < 1e-308, speeds below 1e-154 m/s) counts as reaching rest.
+    if !(v_next * v > 0.0) {
         if applied.abs() <= f_static {
             return ContactOutput {
                 friction_force_n: applied + input.mass_kg * v / input.dt_s,
