@@ -32,7 +32,7 @@ use serde::{Deserialize, Serialize};
 /// constant load, where `|z| ≤ g/σ0 ≤ F_s/σ0` always holds). `N = 0` (lifted off): no friction
 /// and `z = 0`, the junctions separate and reform relaxed at the next contact.
 ///
-/// Cost: none transcendental in slow sliding (|v| < 2^-6.5 v_s and σ0|v|h/g < 2⁻¹³, the
+/// Cost: none transcendental in slow sliding (|v| < 0.011 v_s and σ0|v|h/g < 2⁻¹³, the
 /// servo step's usual case: a cubic for 1/g and one division by the load, `slow_step`);
 /// otherwise two (the Stribeck `exp`, skipped where it underflows, and one `exp_m1`); none
 /// at `v = 0`. Table I of Canudas de Wit 1995 is in
