@@ -2,42 +2,13 @@
 //! many `/servo` messages per axis as servo cycles, the FrameTransforms, the metadata. Python's
 //! `wave` module reads the WAV. Missing python3 or `mcap` is a failure, never a skip.
 
+use crate::common::read_with_python;
 use crate::record_support;
 
 use record_support::*;
 use resodrive::record::{McapConfig, McapSink, WavConfig, WavSink};
-use serde_json::Value;
-use std::process::Command;
 
 const CYCLES: u64 = 1200;
-
-fn read_with_python(mcap: &std::path::Path, wav: &std::path::Path) -> Value {
-    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("python/read_mcap.py");
-    let output = match Command::new("python3")
-        .arg(&script)
-        .arg(mcap)
-        .arg(wav)
-        .output()
-    {
-        Ok(output) => output,
-        Err(e) => panic!(
-            "cannot run python3 ({e}): the MCAP interoperability test needs python3 with the \
-             `mcap` package (`python3 -m pip install mcap`; CI installs it in .ci/run)"
-        ),
-    };
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(
-        output.status.code() != Some(3),
-        "the Python `mcap` module is missing: `python3 -m pip install mcap` (CI installs it \
-         in .ci/run). python said: {stderr}"
-    );
-    assert!(
-        output.status.success(),
-        "read_mcap.py failed ({}): {stderr}",
-        output.status
-    );
-    serde_json::from_slice(&output.stdout).expect("read_mcap.py prints JSON")
-}
 
 #[test]
 fn python_mcap_reader_finds_every_servo_message_the_transforms_and_the_metadata() {

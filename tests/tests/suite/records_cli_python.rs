@@ -3,44 +3,14 @@
 //! message per servo step, the `foxglove.FrameTransforms` on `/tf`, the metadata record with
 //! stage, command line, version and seed. Missing python3 or `mcap` fails, never skips.
 
+use crate::common::read_with_python;
 use crate::records_cli_support;
 
 use records_cli_support::*;
 use resodrive::record::McapConfig;
-use serde_json::Value;
-use std::path::Path;
-use std::process::Command;
 
 const DURATION_S: f64 = 0.05;
 const SEED: &str = "7";
-
-fn read_with_python(mcap: &Path, wav: &Path) -> Value {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("python/read_mcap.py");
-    let output = match Command::new("python3")
-        .arg(&script)
-        .arg(mcap)
-        .arg(wav)
-        .output()
-    {
-        Ok(output) => output,
-        Err(e) => panic!(
-            "cannot run python3 ({e}): this test needs python3 with the `mcap` package \
-             (`python3 -m pip install mcap`; CI installs it in .ci/run)"
-        ),
-    };
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(
-        output.status.code() != Some(3),
-        "the Python `mcap` module is missing: `python3 -m pip install mcap` (CI installs it \
-         in .ci/run). python said: {stderr}"
-    );
-    assert!(
-        output.status.success(),
-        "read_mcap.py failed ({}): {stderr}",
-        output.status
-    );
-    serde_json::from_slice(&output.stdout).expect("read_mcap.py prints JSON")
-}
 
 #[test]
 fn python_reader_finds_every_servo_step_the_transforms_and_the_metadata() {

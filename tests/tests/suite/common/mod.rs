@@ -158,3 +158,34 @@ where
     serde_json::from_slice(&out.stdout)
         .unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(&out)))
 }
+
+/// `tests/python/read_mcap.py MCAP WAV`: the official Python `mcap` reader's and Python's
+/// `wave` module's view of the two files, as JSON. Missing python3 or `mcap` (the script's
+/// exit status 3) fails the test, never skips it.
+pub fn read_with_python(mcap: &Path, wav: &Path) -> serde_json::Value {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("python/read_mcap.py");
+    let output = match Command::new("python3")
+        .arg(&script)
+        .arg(mcap)
+        .arg(wav)
+        .output()
+    {
+        Ok(output) => output,
+        Err(e) => panic!(
+            "cannot run python3 ({e}): this test needs python3 with the `mcap` package \
+             (`python3 -m pip install mcap`; CI installs it in .ci/run)"
+        ),
+    };
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        output.status.code() != Some(3),
+        "the Python `mcap` module is missing: `python3 -m pip install mcap` (CI installs it \
+         in .ci/run). python said: {stderr}"
+    );
+    assert!(
+        output.status.success(),
+        "read_mcap.py failed ({}): {stderr}",
+        output.status
+    );
+    serde_json::from_slice(&output.stdout).expect("read_mcap.py prints JSON")
+}
