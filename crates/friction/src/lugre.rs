@@ -310,7 +310,7 @@ mod tests {
 
     /// The cubic for F_s/g against libm's exponential, over the whole slow range
     /// (log-uniform w from 1e-30 w_max, and the edges), for β from 0 to 1 and v_s over four
-    /// decades: within 4 ulp (a wrong x³ coefficient is off by ~1e-14 at the top, 50 ulp).
+    /// decades: within 4 ulp (without the x³ term it is off by 1365 ulp at the top).
     #[test]
     fn slow_level_matches_the_exponential() {
         let mut seed = 0x9e37_79b9_7f4a_7c15;

@@ -104,7 +104,7 @@ impl Slider {
         self.guide_estimate_n.set(guide_out.friction_force_n);
         // `dt/m` hoisted by a substep loop. The drive friction enters last: the guide's force
         // is known early (it needs only `v` while sliding), the drive's ends the velocity →
-        // friction → velocity chain, so it waits for one product and one subtraction.
+        // friction → velocity chain, so it waits for one fused multiply-add.
         let dt_per_m = dt_s / self.mass_kg;
         let v_new = if guide_out.stuck || drive_out.stuck {
             0.0
