@@ -360,12 +360,13 @@ impl AxisConfig {
                 .collect();
             match stage.axis_index(&self.parent) {
                 None => {
+                    let allowed: Vec<&str> = std::iter::once("base").chain(names).collect();
                     return Err(ParamError::new(
                         "parent",
                         format!(
-                            "no axis is called `{}`; allowed: `base`, {}",
+                            "no axis is called `{}`; allowed: {}",
                             self.parent,
-                            quoted(&names)
+                            quoted(&allowed)
                         ),
                     ));
                 }

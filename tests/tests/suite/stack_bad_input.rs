@@ -65,6 +65,20 @@ fn a_missing_parent_is_named() {
     );
 }
 
+/// A lone axis with a parent that does not exist: the allowed list is `base` alone, with no
+/// dangling separator.
+#[test]
+fn a_lone_axis_missing_its_parent_is_offered_base() {
+    let axes = [pilot_axis("x", "w", "[1.0, 0.0, 0.0]")];
+    let (_, code, err) = check("lone", "", &axes);
+    assert_eq!(code, Some(2), "{err}");
+    let line = err
+        .lines()
+        .find(|l| l.contains("no axis is called `w`"))
+        .unwrap_or_else(|| panic!("no parent message: {err}"));
+    assert!(line.trim_end().ends_with("allowed: `base`"), "{line}");
+}
+
 #[test]
 fn a_cycle_of_parents_is_named() {
     let axes = [
