@@ -1,6 +1,7 @@
 //! The CSV trace reads back: header with units, one row per (decimated) servo cycle, every
 //! value bit for bit.
 
+use crate::common;
 use crate::record_support;
 
 use record_support::*;
@@ -22,23 +23,7 @@ fn header_names_every_column_with_its_unit_and_axis() {
     assert_eq!(header.len(), 1 + 2 * per_axis);
     assert_eq!(header[0], "t_s");
     for axis in ["x", "y"] {
-        for column in [
-            "command_m",
-            "command_velocity_m_s",
-            "position_m",
-            "encoder_m",
-            "error_m",
-            "velocity_m_s",
-            "effort",
-            "tone0_amplitude_n",
-            "tone0_frequency_hz",
-            "electrode",
-            "normal_load_n",
-            "friction_n",
-            "guide_friction_n",
-            "vibrator_angle_rad",
-            "vibrator_tip_velocity_m_s",
-        ] {
+        for column in common::AXIS_CSV_COLUMNS {
             let name = format!("{axis}.{column}");
             assert_eq!(header.iter().filter(|h| **h == name).count(), 1, "{name}");
         }

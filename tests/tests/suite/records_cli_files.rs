@@ -235,22 +235,7 @@ fn csv_has_units_in_the_header_and_one_row_per_servo_cycle() {
     unique.sort_unstable();
     unique.dedup();
     assert_eq!(unique.len(), header.len(), "column names are unique");
-    for required in [
-        "command_m",
-        "command_velocity_m_s",
-        "position_m",
-        "encoder_m",
-        "error_m",
-        "velocity_m_s",
-        "effort",
-        "tone0_amplitude_n",
-        "tone0_frequency_hz",
-        "electrode",
-        "normal_load_n",
-        "friction_n",
-        "vibrator_angle_rad",
-        "vibrator_tip_velocity_m_s",
-    ] {
+    for required in common::AXIS_CSV_COLUMNS {
         column(&header, required);
     }
 

@@ -11,6 +11,26 @@ use std::time::SystemTime;
 /// `test_no_shortcut` law): in the binary's registry, not resodrive's.
 pub const TEST_PLUGINS: &[&str] = &["test_no_shortcut"];
 
+/// The per-axis columns of the servo-rate CSV record (the records' contract), each named once
+/// per axis (`x.position_m` on a multi-axis stage).
+pub const AXIS_CSV_COLUMNS: &[&str] = &[
+    "command_m",
+    "command_velocity_m_s",
+    "position_m",
+    "encoder_m",
+    "error_m",
+    "velocity_m_s",
+    "effort",
+    "tone0_amplitude_n",
+    "tone0_frequency_hz",
+    "electrode",
+    "normal_load_n",
+    "friction_n",
+    "guide_friction_n",
+    "vibrator_angle_rad",
+    "vibrator_tip_velocity_m_s",
+];
+
 /// The workspace root (the parent of this crate's directory).
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
