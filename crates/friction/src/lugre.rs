@@ -1,8 +1,8 @@
 //! The LuGre bristle model (Canudas de Wit, Olsson, Åström, Lischinsky 1995).
 
 use crate::common::{
-    SMALL_ARGUMENT, default_stribeck_exponent, exp_relax, limit, sgn, stribeck_decay,
-    validate_common, validate_stribeck,
+    MEDIUM_ARGUMENT, SMALL_ARGUMENT, default_stribeck_exponent, exp_relax, limit, sgn,
+    stribeck_decay, validate_common, validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};
@@ -32,8 +32,9 @@ use serde::{Deserialize, Serialize};
 /// constant load, where `|z| ≤ g/σ0 ≤ F_s/σ0` always holds). `N = 0` (lifted off): no friction
 /// and `z = 0`, the junctions separate and reform relaxed at the next contact.
 ///
-/// Cost: none transcendental in slow sliding (|v| < 0.011 v_s and σ0|v|h/g < 2⁻¹³, the
-/// servo step's usual case: a cubic for 1/g and one division by the load, `slow_step`);
+/// Cost: none transcendental in slow sliding (|v| < v_s/8 and σ0|v|h/g < 2⁻¹³, the servo
+/// step's usual case: a polynomial for 1/g, a cubic below 0.011 v_s, and one division by the
+/// load, `slow_step`);
 /// otherwise two (the Stribeck `exp`, skipped where it underflows, and one `exp_m1`); none
 /// at `v = 0`. Table I of Canudas de Wit 1995 is in
 /// `stages/friction/lugre-canudas.toml`.
@@ -106,14 +107,49 @@ impl LuGre {
         let q = 1.0 / (vs * vs); // the coefficients in w = v² rather than x: one product less
         let c3 = (beta * (1.0 / 6.0) - beta * beta + beta * beta * beta) * (q * q * q);
         let applies = self.stribeck_exponent == 2.0 && mu_s > 0.0 && c3.is_finite();
-        SlowConstants {
-            c1: beta * q,
-            c2: (beta * beta - 0.5 * beta) * (q * q),
+        // Up to x = 2⁻⁶ the same series to x⁷ (`mid_level_excess`). Its coefficients b_k(β)
+        // (the reciprocal of 1 − βu term by term, in Horner's form; b1–b3 as above). For
+        // β ∈ [0, 1] the series converges for |x| < π (1 − βu has no zero nearer) and
+        // max|b8| = 1.6e-4, max|b9| = 4.9e-5, so below x = 2⁻⁶ the omitted terms are under
+        // 5.7e-19 together, a twelfth of 2⁻⁵⁷.
+        let b4 = beta * (beta * (beta * (beta - 1.5) + 7.0 / 12.0) - 1.0 / 24.0);
+        let b5 = beta * (beta * (beta * (beta * (beta - 2.0) + 1.25) - 0.25) + 1.0 / 120.0);
+        let b6 = beta
+            * (beta * (beta * (beta * (beta * (beta - 2.5) + 13.0 / 6.0) - 0.75) + 31.0 / 360.0)
+                - 1.0 / 720.0);
+        let b7 = beta
+            * (beta
+                * (beta
+                    * (beta * (beta * (beta * (beta - 3.0) + 10.0 / 3.0) - 5.0 / 3.0)
+                        + 43.0 / 120.0)
+                    - 1.0 / 40.0)
+                + 1.0 / 5040.0);
+        let (q2, q4) = (q * q, q * q * (q * q));
+        let mid = [
+            beta * q,
+            (beta * beta - 0.5 * beta) * q2,
             c3,
-            w_max: if applies {
-                SMALL_ARGUMENT * (vs * vs)
+            b4 * q4,
+            b5 * (q4 * q),
+            b6 * (q4 * q2),
+            b7 * (q4 * q2 * q),
+        ];
+        let mid_applies = applies && (0.0..=1.0).contains(&beta) && mid[6].is_finite();
+        let w_max = if applies {
+            SMALL_ARGUMENT * (vs * vs)
+        } else {
+            -1.0
+        };
+        SlowConstants {
+            c1: mid[0],
+            c2: mid[1],
+            c3,
+            w_max,
+            mid,
+            w_mid: if mid_applies {
+                MEDIUM_ARGUMENT * (vs * vs)
             } else {
-                -1.0
+                w_max
             },
             rate_per_n: self.sigma0_n_per_m * h_s / mu_s,
         }
@@ -126,28 +162,39 @@ impl LuGre {
         (w * w).mul_add(slow.c3.mul_add(w, slow.c2), slow.c1 * w)
     }
 
+    /// `F_s/g(v) − 1` for [`SlowConstants::w_max`] `≤ w = v² <` [`SlowConstants::w_mid`]: the
+    /// series to `w⁷` in Estrin's form (four dependent products after `w` instead of seven).
+    #[inline(always)]
+    fn mid_level_excess(slow: &SlowConstants, w: Real) -> Real {
+        let [m1, m2, m3, m4, m5, m6, m7] = slow.mid;
+        let w2 = w * w;
+        let w4 = w2 * w2;
+        let low = w2.mul_add(m4.mul_add(w, m3), m2.mul_add(w, m1));
+        let high = w2.mul_add(m7, m6.mul_add(w, m5));
+        w * w4.mul_add(high, low)
+    }
+
     /// One slow-sliding step: `a = σ0|v|h/g < 2⁻¹³` (`None` otherwise), from `z` (already
     /// limited) at velocity `v` (`speed = |v|`, `w = v²`), `rate = σ0 h/F_s`. Returns
-    /// `(z_end, step-mean force)`, the exact frozen-`v` solution written without `z_ss` so
+    /// `(z_end, step-mean force)` given `excess = F_s/g − 1` ([`Self::slow_level_excess`],
+    /// [`Self::mid_level_excess`]), the exact frozen-`v` solution written without `z_ss` so
     /// the velocity → force chain is short: `(z_ss − z)·a = h v − z a`,
     /// `z_end = z + (h v − z a) φ(a)`, `z_mean = z + (h v − z a) ψ(a)`, and the force
     /// `σ0 z_mean + σ1 (z_end − z)/h + σ2 v = σ0 z + σ2 v + (h v − z a) K(a)` with
     /// `K = σ0 ψ + (σ1/h) φ` as one cubic in `a` (φ, ψ: `relax_phi_small`,
     /// `relax_psi_small`). `a` itself is `σ0 h |v|/F_s · F_s/g`, the second factor from
-    /// [`Self::slow_level_excess`]: the division by the load waits for the load only.
+    /// `excess`: the division by the load waits for the load only.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn slow_step(
         &self,
-        slow: &SlowConstants,
         z: Real,
         v: Real,
         speed: Real,
-        w: Real,
+        excess: Real,
         rate: Real,
         h: Real,
     ) -> Option<(Real, Real)> {
-        let excess = Self::slow_level_excess(slow, w);
         let base = rate * speed; // a at F_s: known early
         let a = base.mul_add(excess, base);
         if !(a < SMALL_ARGUMENT) {
@@ -189,6 +236,11 @@ struct SlowConstants {
     /// `w` below which the cubic holds: `2⁻¹³ v_s²` [m²/s²]; −1 where the slow step does not
     /// apply.
     w_max: Real,
+    /// Coefficients of the series to `w⁷` for `w_max ≤ w < w_mid` [(s²/m²)^k].
+    mid: [Real; 7],
+    /// `w` below which the series to `w⁷` holds: `2⁻⁶ v_s²` [m²/s²]; `w_max` where it does
+    /// not apply.
+    w_mid: Real,
     /// `σ0 h/μs` [N s/m]: `σ0 h/F_s = rate_per_n/N` [s/m] at load `N`.
     rate_per_n: Real,
 }
@@ -221,9 +273,14 @@ impl FrictionLaw for LuGre {
         // Slow sliding, the servo step's usual case (|v| ≪ v_s and σ0|v|h/g ≪ 1): a short
         // velocity → force chain without a division (issue 7, `slow_step`).
         let slow = self.slow_constants(h);
-        if w < slow.w_max {
+        if w < slow.w_mid {
             let rate = slow.rate_per_n / n; // σ0 h/F_s [s/m]: waits for the load, not for v
-            if let Some(out) = self.slow_step(&slow, z, v, speed, w, rate, h) {
+            let excess = if w < slow.w_max {
+                Self::slow_level_excess(&slow, w)
+            } else {
+                Self::mid_level_excess(&slow, w)
+            };
+            if let Some(out) = self.slow_step(z, v, speed, excess, rate, h) {
                 self.z = out.0;
                 return ContactOutput {
                     friction_force_n: out.1,
@@ -309,33 +366,51 @@ mod tests {
     }
 
     /// The cubic for F_s/g against libm's exponential, over the whole slow range
-    /// (log-uniform w from 1e-30 w_max, and the edges), for β from 0 to 1 and v_s over four
-    /// decades: within 4 ulp (without the x³ term it is off by 1365 ulp at the top).
+    /// (log-uniform w from 1e-30 w_max, and the edges), and the series to w⁷ over the
+    /// middle range (uniform w from w_max to w_mid, and its edges), for β from 0 to 1 and v_s
+    /// over four decades: the cubic within 4 ulp (without its x³ term 1365 ulp at the top),
+    /// the series within 2 (1 as measured; without its w⁶ and w⁷ terms 92 ulp, with b4 off
+    /// by 0.1 % 11 185 ulp, with b6 off by 1 % 2 ulp; the w⁷ term itself stays under an ulp
+    /// here and is there to bound the tail for every β).
     #[test]
     fn slow_level_matches_the_exponential() {
         let mut seed = 0x9e37_79b9_7f4a_7c15;
-        let mut worst: Real = 0.0;
+        let (mut worst, mut worst_mid): (Real, Real) = (0.0, 0.0);
         for (mu_s, mu_d) in [(0.3, 0.3), (0.3, 0.2), (1.5, 1.0), (0.4, 0.1), (0.3, 0.0)] {
             for vs in [1e-5, 1e-3, 3e-2, 0.1] {
                 let lugre = law(mu_s, mu_d, vs);
                 let slow = lugre.slow_constants(1e-7);
                 assert!(slow.w_max > 0.0, "δ = 2, μs > 0");
+                assert!(slow.w_mid > slow.w_max, "β ∈ [0, 1]");
+                let ulps = |w: Real, excess: Real| {
+                    let x = w / (vs * vs);
+                    let n = 10.0;
+                    let g = mu_d * n + (mu_s - mu_d) * n * (-x).exp();
+                    let exact = mu_s * n / g;
+                    let spacing = Real::from_bits(exact.to_bits() + 1) - exact;
+                    ((1.0 + excess) - exact).abs() / spacing
+                };
                 let mut ws: Vec<Real> = (0..20_000)
                     .map(|_| slow.w_max * 10.0_f64.powf(-30.0 * uniform(&mut seed)))
                     .collect();
                 ws.extend([0.0, Real::from_bits(slow.w_max.to_bits() - 1)]);
                 for w in ws {
-                    let x = w / (vs * vs);
-                    let n = 10.0;
-                    let g = mu_d * n + (mu_s - mu_d) * n * (-x).exp();
-                    let exact = mu_s * n / g;
-                    let got = 1.0 + LuGre::slow_level_excess(&slow, w);
-                    let spacing = Real::from_bits(exact.to_bits() + 1) - exact;
-                    worst = worst.max((got - exact).abs() / spacing);
+                    worst = worst.max(ulps(w, LuGre::slow_level_excess(&slow, w)));
+                }
+                let mut ws: Vec<Real> = (0..20_000)
+                    .map(|_| slow.w_max + (slow.w_mid - slow.w_max) * uniform(&mut seed))
+                    .collect();
+                ws.extend([slow.w_max, Real::from_bits(slow.w_mid.to_bits() - 1)]);
+                for w in ws {
+                    worst_mid = worst_mid.max(ulps(w, LuGre::mid_level_excess(&slow, w)));
                 }
             }
         }
         assert!(worst <= 4.0, "F_s/g off by {worst} ulp");
+        assert!(
+            worst_mid <= 2.0,
+            "F_s/g off by {worst_mid} ulp in the middle range"
+        );
     }
 
     /// No slow path where its constants do not exist.
@@ -348,22 +423,32 @@ mod tests {
         assert!(frictionless.slow_constants(1e-7).w_max < 0.0);
         let tiny = law(0.3, 0.2, 1e-60); // v_s⁻⁶ overflows
         assert!(tiny.slow_constants(1e-7).w_max < 0.0);
+        assert!(tiny.slow_constants(1e-7).w_mid < 0.0);
+        let large = law(0.3, 0.2, 1e-30); // v_s⁻⁶ finite, v_s⁻¹⁴ not: the cubic only
+        let slow = large.slow_constants(1e-7);
+        assert!(slow.w_max > 0.0 && slow.w_mid == slow.w_max);
     }
 
     /// The slow step against the textbook frozen-v solution (z_ss, e^{−a} from libm, the
-    /// step mean from ψ's series), over random slow velocities, deflections around z_ss,
-    /// loads and both directions: force and end deflection within 1e-13 of the terms that
-    /// make them up.
+    /// step mean from ψ's series), over random slow velocities (half in the cubic's range,
+    /// half in the series' middle range), deflections around z_ss, loads and both
+    /// directions: force and end deflection within 1e-13 of the terms that make them up.
+    /// Samples where `a` reaches 2⁻¹³ (fast enough in the middle range) take the general
+    /// path and are left out: its step mean `1 + (e^{−a} − 1)/a` cancels, ≈ 1e-16/a relative.
     #[test]
     fn slow_step_matches_the_exact_solution() {
         let mut seed = 0x2545_f491_4f6c_dd1d;
         let h = 1.0 / (20_000.0 * 256.0);
-        let mut taken = 0;
-        for _ in 0..20_000 {
+        let (mut taken, mut taken_mid) = (0, 0);
+        for k in 0..20_000 {
             let mut lugre = law(0.3, 0.2, 1e-3);
             let n = 2.0 + 18.0 * uniform(&mut seed);
             let slow = lugre.slow_constants(h);
-            let speed = slow.w_max.sqrt() * 10.0_f64.powf(-6.0 * uniform(&mut seed));
+            let speed = if k % 2 == 0 {
+                slow.w_max.sqrt() * 10.0_f64.powf(-6.0 * uniform(&mut seed))
+            } else {
+                (slow.w_max + (slow.w_mid - slow.w_max) * uniform(&mut seed)).sqrt()
+            };
             let v = if uniform(&mut seed) < 0.5 {
                 -speed
             } else {
@@ -383,8 +468,11 @@ mod tests {
                 dt_s: h,
             });
             let a = 1e7 * speed * h / g;
-            assert!(a < SMALL_ARGUMENT);
+            if a >= SMALL_ARGUMENT {
+                continue;
+            }
             taken += 1;
+            taken_mid += usize::from(speed * speed >= slow.w_max);
             let phi = -(-a).exp_m1() / a;
             let psi = 0.5 - a / 6.0 + a * a / 24.0 - a * a * a / 120.0 + a.powi(4) / 720.0;
             let gap = z_ss - z;
@@ -399,6 +487,11 @@ mod tests {
             );
             assert!((lugre.z - z_end).abs() <= 1e-13 * (z.abs() + (gap * a).abs()));
         }
-        assert_eq!(taken, 20_000);
+        // Every cubic-range sample is slow (a < 2⁻¹³ there for these loads), and so are most
+        // of the middle range's (8 583 of 10 000 as drawn).
+        assert!(
+            taken >= 10_000 + 5_000 && taken_mid >= 5_000,
+            "{taken}, {taken_mid}"
+        );
     }
 }
