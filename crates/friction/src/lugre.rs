@@ -201,14 +201,16 @@ impl LuGre {
             return None;
         }
         let z_base = z * base;
-        let d = h.mul_add(v, -z_base.mul_add(excess, z_base));
+        // d = h v − z_base(1 + excess), the excess last (it is the latest input).
+        let d = (-z_base).mul_add(excess, h.mul_add(v, -z_base));
         let sigma0 = self.sigma0_n_per_m;
         let (s0, s1) = (sigma0, self.sigma1_n_s_per_m / h);
         let k0 = 0.5 * s0 + s1;
         let k1 = s0 * (1.0 / 6.0) + 0.5 * s1;
         let k2 = s0 * (1.0 / 24.0) + s1 * (1.0 / 6.0);
         let k3 = s0 * (1.0 / 120.0) + s1 * (1.0 / 24.0);
-        let tail = (-a).mul_add((-k3).mul_add(a, k2), k1);
+        // K(a) = k0 − k1 a + k2 a² − k3 a³ in Estrin's form: two levels after a.
+        let k = (a * a).mul_add((-k3).mul_add(a, k2), (-k1).mul_add(a, k0));
         let phi = (a * a).mul_add(
             (-a).mul_add(1.0 / 24.0, 1.0 / 6.0),
             (-0.5f64).mul_add(a, 1.0),
@@ -216,7 +218,7 @@ impl LuGre {
         let s = sigma0.mul_add(z, self.sigma2_n_s_per_m * v);
         Some((
             d.mul_add(phi, z),
-            (-(d * a)).mul_add(tail, d.mul_add(k0, s)),
+            d.mul_add(k, s),
         ))
     }
 
