@@ -184,7 +184,6 @@ impl LuGre {
     /// `K = σ0 ψ + (σ1/h) φ` as one cubic in `a` (φ, ψ: `relax_phi_small`,
     /// `relax_psi_small`). `a` itself is `σ0 h |v|/F_s · F_s/g`, the second factor from
     /// `excess`: the division by the load waits for the load only.
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn slow_step(
         &self,
@@ -216,10 +215,7 @@ impl LuGre {
             (-0.5f64).mul_add(a, 1.0),
         );
         let s = sigma0.mul_add(z, self.sigma2_n_s_per_m * v);
-        Some((
-            d.mul_add(phi, z),
-            d.mul_add(k, s),
-        ))
+        Some((d.mul_add(phi, z), d.mul_add(k, s)))
     }
 
     /// Sets the bristle deflection z [m] (e.g. to start a test from a loaded state).
