@@ -101,20 +101,62 @@ pub(crate) fn stribeck_decay(speed: Real, stribeck_velocity: Real, exponent: Rea
 /// target for both.
 #[inline(always)]
 pub(crate) fn exp_relax(x: Real, target: Real, a: Real) -> (Real, Real) {
+    let (to_end, to_mean) = exp_relax_increments(x, target, a);
+    (x + to_end, x + to_mean)
+}
+
+/// [`exp_relax`]'s increments `(x_end − x, x_mean − x)`, each a product of `target − x`
+/// and a weight, so a rate `(x_end − x)/h` does not round at `ulp(x)` (at h ≈ 0.2 µs and
+/// σ1 = 3.5e3 N s/m that rounding alone is 2e-13 N a substep for x ≈ 0.1 µm).
+#[inline(always)]
+pub(crate) fn exp_relax_increments(x: Real, target: Real, a: Real) -> (Real, Real) {
     if !(a > 0.0) {
-        return (x, x);
+        return (0.0, 0.0);
     }
     // e^{−a} − 1 ∈ [−1, 0)
     let em1 = exp_m1_neg(a);
-    let end = x - (target - x) * em1;
-    // 1 − (1 − e^{−a})/a: the weight of the target in the step mean.
-    let w_mean = if a < SMALL_ARGUMENT {
+    let gap = target - x;
+    (-(gap * em1), gap * relax_mean_weight(a, em1))
+}
+
+/// `1 − (1 − e^{−a})/a = a ψ(a)`, the weight of the target in the step mean over `a ≥ 0`
+/// (`em1 = e^{−a} − 1`, used from `a = 1` on).
+///
+/// `1 + em1/a` cancels for small `a`: it is ≈ `a/2` from a difference of two numbers near
+/// 1, so its relative error is ≈ 4e-16/a (1e-12 at a = 2⁻¹³, 128 ulp at 2⁻⁶). Below 1 the
+/// weight comes from ψ's series instead: the cubic [`relax_psi_small`] below
+/// [`SMALL_ARGUMENT`], [`RELAX_PSI`] to a¹⁶ up to 1 (the first term left out, a¹⁷/19!, is
+/// under 8.3e-18, a seventh of an ulp of ψ(1) = 1/e). From 1 on the difference loses at
+/// most 2 bits. Within 2 ulp of a 40-term reference below 1
+/// (`relax_mean_weight_has_no_cancellation`).
+#[inline(always)]
+pub(crate) fn relax_mean_weight(a: Real, em1: Real) -> Real {
+    if a < SMALL_ARGUMENT {
         a * relax_psi_small(a)
+    } else if a < 1.0 {
+        let mut psi = RELAX_PSI[16];
+        for c in RELAX_PSI[..16].iter().rev() {
+            psi = psi.mul_add(a, *c);
+        }
+        a * psi
     } else {
         1.0 + em1 / a
-    };
-    (end, x + (target - x) * w_mean)
+    }
 }
+
+/// `ψ(a) = Σ (−a)^k/(k + 2)!`: the coefficients `(−1)^k/(k + 2)!` for k = 0..16 (each
+/// factorial exact in a double up to 18!, the quotient rounded once).
+pub(crate) const RELAX_PSI: [Real; 17] = {
+    let mut c = [0.0; 17];
+    let mut factorial = 2.0;
+    let mut k = 0;
+    while k < 17 {
+        c[k] = if k % 2 == 0 { 1.0 } else { -1.0 } / factorial;
+        factorial *= (k + 3) as Real;
+        k += 1;
+    }
+    c
+};
 
 /// Limits `|x| ≤ bound` without panicking on NaN (unlike `f64::clamp`).
 #[inline(always)]
@@ -275,5 +317,72 @@ mod tests {
         assert_eq!(exp_neg(edge), (-edge).exp());
         assert!(ulps(exp_neg(Real::from_bits(edge.to_bits() - 1)), (-edge).exp()) <= 2.0);
         assert_eq!(exp_m1_neg(0.0), 0.0);
+    }
+
+    /// The step mean's weight `1 − (1 − e^{−a})/a` over [2⁻¹³, 4), log-uniform, against
+    /// ψ's series to 40 terms, compensated, below 1 (its truncation under 1e-48 there),
+    /// and against the direct formula from libm where that is accurate (a ≥ 1/2: the series'
+    /// identity checked independently of any series). As measured: 1 ulp from the reference
+    /// (to a¹³ only: 813), 5 from libm; the direct formula below 2⁻⁶ is off by up to 11 530
+    /// ulp, what the series is there for.
+    #[test]
+    fn relax_mean_weight_has_no_cancellation() {
+        let reference = |a: Real| {
+            let mut terms = [0.0; 40];
+            let mut term = 0.5; // a⁰/2!
+            for (k, t) in terms.iter_mut().enumerate() {
+                *t = term;
+                term *= -a / (k + 3) as Real;
+            }
+            // Neumaier's compensated sum, then a·(sum + compensation) with one rounding.
+            let (mut sum, mut carry) = (0.0, 0.0);
+            for t in terms.iter().rev() {
+                let next = sum + t;
+                carry += if Real::abs(sum) >= t.abs() {
+                    (sum - next) + t
+                } else {
+                    (t - next) + sum
+                };
+                sum = next;
+            }
+            a.mul_add(sum, a * carry)
+        };
+        let direct = |a: Real| 1.0 + (-a).exp_m1() / a;
+        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+        let (lo, hi) = (SMALL_ARGUMENT.log2(), 2.0);
+        let (mut worst_series, mut worst_libm, mut worst_direct): (Real, Real, Real) =
+            (0.0, 0.0, 0.0);
+        for _ in 0..200_000 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let a = 2.0_f64.powf(lo + (hi - lo) * ((seed >> 11) as Real / (1u64 << 53) as Real));
+            let got = relax_mean_weight(a, (-a).exp_m1());
+            if a < 1.0 {
+                worst_series = worst_series.max(ulps(got, reference(a)));
+            }
+            if a >= 0.5 {
+                worst_libm = worst_libm.max(ulps(got, direct(a)));
+            }
+            if a < MEDIUM_ARGUMENT {
+                worst_direct = worst_direct.max(ulps(direct(a), reference(a)));
+            }
+        }
+        assert!(worst_series <= 2.0, "series: {worst_series} ulp");
+        assert!(worst_libm <= 8.0, "against libm from 1/2: {worst_libm} ulp");
+        assert!(
+            worst_direct > 100.0,
+            "the direct formula: {worst_direct} ulp"
+        );
+        // Both sides of each switch agree.
+        for edge in [SMALL_ARGUMENT, 1.0] {
+            let below = Real::from_bits(edge.to_bits() - 1);
+            let (w0, w1) = (
+                relax_mean_weight(below, (-below).exp_m1()),
+                relax_mean_weight(edge, (-edge).exp_m1()),
+            );
+            assert!(ulps(w0, w1) <= 4.0, "at {edge}: {w0} against {w1}");
+        }
+        assert_eq!(relax_mean_weight(0.0, 0.0), 0.0);
     }
 }

@@ -1,7 +1,7 @@
 //! The LuGre bristle model (Canudas de Wit, Olsson, Åström, Lischinsky 1995).
 
 use crate::common::{
-    MEDIUM_ARGUMENT, SMALL_ARGUMENT, default_stribeck_exponent, exp_relax, limit, sgn,
+    MEDIUM_ARGUMENT, SMALL_ARGUMENT, default_stribeck_exponent, exp_relax_increments, limit, sgn,
     stribeck_decay, validate_common, validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
@@ -292,10 +292,12 @@ impl FrictionLaw for LuGre {
         // Divisions by constants of the run (σ0, h) written as reciprocals, which a substep
         // loop hoists: within an ulp each.
         let z_ss = g.copysign(v) * (1.0 / sigma0);
-        let (z_end, z_mean) = exp_relax(z, z_ss, a);
-        let force =
-            sigma0 * z_mean + (self.sigma1_n_s_per_m / h) * (z_end - z) + self.sigma2_n_s_per_m * v;
-        self.z = z_end;
+        // The damping term from the increment itself: z_end − z would round at ulp(z).
+        let (to_end, to_mean) = exp_relax_increments(z, z_ss, a);
+        let force = sigma0 * (z + to_mean)
+            + (self.sigma1_n_s_per_m / h) * to_end
+            + self.sigma2_n_s_per_m * v;
+        self.z = z + to_end;
         ContactOutput {
             friction_force_n: force,
             stuck: false,
@@ -432,12 +434,14 @@ mod tests {
     /// half in the series' middle range), deflections around z_ss, loads and both
     /// directions: force and end deflection within 1e-13 of the terms that make them up.
     /// Samples where `a` reaches 2⁻¹³ (fast enough in the middle range) take the general
-    /// path and are left out: its step mean `1 + (e^{−a} − 1)/a` cancels, ≈ 1e-16/a relative.
+    /// path (1 417 as drawn) and are held to the same bound: the two paths agree across the
+    /// switch. (The general path's damping term taken from `z_end − z`, which rounds at
+    /// ulp(z), fails it by 1e-13 N on 0.98 N.)
     #[test]
     fn slow_step_matches_the_exact_solution() {
         let mut seed = 0x2545_f491_4f6c_dd1d;
         let h = 1.0 / (20_000.0 * 256.0);
-        let (mut taken, mut taken_mid) = (0, 0);
+        let (mut taken_mid, mut general) = (0, 0);
         for k in 0..20_000 {
             let mut lugre = law(0.3, 0.2, 1e-3);
             let n = 2.0 + 18.0 * uniform(&mut seed);
@@ -467,10 +471,10 @@ mod tests {
             });
             let a = 1e7 * speed * h / g;
             if a >= SMALL_ARGUMENT {
-                continue;
+                general += 1;
+            } else {
+                taken_mid += usize::from(speed * speed >= slow.w_max);
             }
-            taken += 1;
-            taken_mid += usize::from(speed * speed >= slow.w_max);
             let phi = -(-a).exp_m1() / a;
             let psi = 0.5 - a / 6.0 + a * a / 24.0 - a * a * a / 120.0 + a.powi(4) / 720.0;
             let gap = z_ss - z;
@@ -486,10 +490,10 @@ mod tests {
             assert!((lugre.z - z_end).abs() <= 1e-13 * (z.abs() + (gap * a).abs()));
         }
         // Every cubic-range sample is slow (a < 2⁻¹³ there for these loads), and so are most
-        // of the middle range's (8 583 of 10 000 as drawn).
+        // of the middle range's (8 583 of 10 000 as drawn); the rest take the general path.
         assert!(
-            taken >= 10_000 + 5_000 && taken_mid >= 5_000,
-            "{taken}, {taken_mid}"
+            taken_mid >= 5_000 && general >= 1_000,
+            "{taken_mid} slow, {general} general in the middle range"
         );
     }
 }
