@@ -1,7 +1,7 @@
 //! The Generalized Maxwell-Slip model (Al-Bender, Lampaert, Swevers 2005).
 
 use crate::common::{
-    default_stribeck_exponent, exp_relax, limit, sgn, stribeck_decay, validate_common,
+    default_stribeck_exponent, exp_relax_increments, limit, sgn, stribeck_decay, validate_common,
     validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
@@ -164,26 +164,32 @@ impl FrictionLaw for Gms {
             // Deflection along the motion and the capacity deflection at this speed.
             let u = dir * z0;
             let capacity = alpha * level / k;
-            let (u_end, u_mean) = if u < capacity {
+            // (u_end, u_mean, u_end − u): the damping rate from the increment itself, since
+            // u_end − u would round at ulp(u) (a presliding element at 1 nm/s and h = 0.2 µs
+            // moves 2e-16 m a step against ulp(1 µm) = 2e-22 m).
+            let (u_end, u_mean, du) = if u < capacity {
                 if u + travel <= capacity {
-                    (u + travel, u + 0.5 * travel)
+                    (u + travel, u + 0.5 * travel, travel)
                 } else {
                     // Sticks until it reaches capacity at t1, then slips there.
                     let t1 = (capacity - u) / speed;
                     (
                         capacity,
                         (0.5 * (u + capacity) * t1 + capacity * (h - t1)) / h,
+                        capacity - u,
                     )
                 }
             } else if u == capacity {
-                (u, u)
+                (u, u, 0.0)
             } else if capacity > 0.0 {
-                exp_relax(u, capacity, p.attraction_velocity_m_s * h / capacity)
+                let a = p.attraction_velocity_m_s * h / capacity;
+                let (to_end, to_mean) = exp_relax_increments(u, capacity, a);
+                (u + to_end, u + to_mean, to_end)
             } else {
-                (0.0, 0.0)
+                (0.0, 0.0, -u)
             };
             let z_end = dir * u_end;
-            force += k * dir * u_mean + damping * (z_end - z0) / h;
+            force += k * dir * u_mean + damping * (dir * du) / h;
             *z = z_end;
         }
         ContactOutput {
@@ -272,5 +278,50 @@ impl FrictionLaw for Gms {
 
     fn clone_box(&self) -> Box<dyn FrictionLaw> {
         Box::new(self.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One damped element in presliding at 1 nm/s, both directions: its damping force is
+    /// σ1 v to within 1e-9 of itself (it is read as the force less the spring's k·u_mean,
+    /// whose rounding at 1 N is 2e-10 of it). Taken as σ1 (u_end − u)/h it would round at
+    /// ulp(u)/travel ≈ 1e-6 of itself.
+    #[test]
+    fn damping_force_is_exact_in_presliding() {
+        let (k, c, h) = (1e6, 1e3, 1.0 / (20_000.0 * 256.0));
+        for v in [1e-9, -1e-9] {
+            let mut law = Gms::new(GmsParams {
+                mu_static: 0.3,
+                mu_dynamic: 0.2,
+                stribeck_velocity_m_s: 1e-3,
+                stribeck_exponent: 2.0,
+                sigma2_n_s_per_m: 0.0,
+                element_stiffness_n_per_m: vec![k],
+                element_capacity_fractions: vec![1.0],
+                element_damping_n_s_per_m: vec![c],
+                attraction_velocity_m_s: 1e-2,
+            });
+            let z0 = 1e-6_f64.copysign(v); // under the capacity μs N/k = 3e-6 m at N = 10 N
+            law.z[0] = z0;
+            let out = law.step(&ContactInput {
+                velocity_m_s: v,
+                normal_load_n: 10.0,
+                applied_force_n: 0.0,
+                mass_kg: 0.3,
+                dt_s: h,
+            });
+            let travel = v.abs() * h;
+            let spring = k * v.signum() * (z0.abs() + 0.5 * travel);
+            let damping = out.friction_force_n - spring;
+            assert!(
+                (damping - c * v).abs() <= 1e-9 * (c * v).abs(),
+                "v = {v}: {damping} against {}",
+                c * v
+            );
+            assert_eq!(law.deflections()[0], v.signum() * (z0.abs() + travel));
+        }
     }
 }
