@@ -146,7 +146,7 @@ pub(crate) fn relax_mean_weight(a: Real, em1: Real) -> Real {
 
 /// `ψ(a) = Σ (−a)^k/(k + 2)!`: the coefficients `(−1)^k/(k + 2)!` for k = 0..16 (each
 /// factorial exact in a double up to 18!, the quotient rounded once).
-pub(crate) const RELAX_PSI: [Real; 17] = {
+const RELAX_PSI: [Real; 17] = {
     let mut c = [0.0; 17];
     let mut factorial = 2.0;
     let mut k = 0;
@@ -267,27 +267,37 @@ pub(crate) fn default_stribeck_exponent() -> Real {
     2.0
 }
 
+/// What the laws' unit tests share: a fixed pseudo-random sample and an ulp distance.
 #[cfg(test)]
-mod tests {
-    use super::*;
+pub(crate) mod testing {
+    use resodrive_core::Real;
+
+    /// A fixed xorshift sample in [0, 1).
+    pub(crate) fn uniform(seed: &mut u64) -> Real {
+        *seed ^= *seed << 13;
+        *seed ^= *seed >> 7;
+        *seed ^= *seed << 17;
+        (*seed >> 11) as Real / (1u64 << 53) as Real
+    }
 
     /// Distance of `a` from `b` in units of the spacing of doubles at `b`.
-    fn ulps(a: Real, b: Real) -> Real {
+    pub(crate) fn ulps(a: Real, b: Real) -> Real {
         let spacing = Real::from_bits(b.abs().to_bits() + 1) - b.abs();
         (a - b).abs() / spacing
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::testing::{ulps, uniform};
+    use super::*;
 
     /// The Taylor branches of `exp_neg` and `exp_m1_neg` against libm over their whole range
     /// (a fixed pseudo-random sample, log-uniform from 1e-30 to 2⁻¹³, and the edges).
     #[test]
     fn small_argument_exponentials_match_libm() {
         let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as Real / (1u64 << 53) as Real
-        };
+        let mut next = || uniform(&mut seed);
         let (mut worst_exp, mut worst_m1): (Real, Real) = (0.0, 0.0);
         let top = SMALL_ARGUMENT.log10();
         let mut xs: Vec<Real> = (0..1_000_000)
@@ -353,10 +363,7 @@ mod tests {
         let (mut worst_series, mut worst_libm, mut worst_direct): (Real, Real, Real) =
             (0.0, 0.0, 0.0);
         for _ in 0..200_000 {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            let a = 2.0_f64.powf(lo + (hi - lo) * ((seed >> 11) as Real / (1u64 << 53) as Real));
+            let a = 2.0_f64.powf(lo + (hi - lo) * uniform(&mut seed));
             let got = relax_mean_weight(a, (-a).exp_m1());
             if a < 1.0 {
                 worst_series = worst_series.max(ulps(got, reference(a)));

@@ -343,14 +343,7 @@ impl FrictionLaw for LuGre {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A fixed xorshift sample in [0, 1).
-    fn uniform(seed: &mut u64) -> Real {
-        *seed ^= *seed << 13;
-        *seed ^= *seed >> 7;
-        *seed ^= *seed << 17;
-        (*seed >> 11) as Real / (1u64 << 53) as Real
-    }
+    use crate::common::testing::{ulps, uniform};
 
     fn law(mu_static: Real, mu_dynamic: Real, stribeck_velocity_m_s: Real) -> LuGre {
         LuGre {
@@ -382,27 +375,25 @@ mod tests {
                 let slow = lugre.slow_constants(1e-7);
                 assert!(slow.w_max > 0.0, "δ = 2, μs > 0");
                 assert!(slow.w_mid > slow.w_max, "β ∈ [0, 1]");
-                let ulps = |w: Real, excess: Real| {
+                let off = |w: Real, excess: Real| {
                     let x = w / (vs * vs);
                     let n = 10.0;
                     let g = mu_d * n + (mu_s - mu_d) * n * (-x).exp();
-                    let exact = mu_s * n / g;
-                    let spacing = Real::from_bits(exact.to_bits() + 1) - exact;
-                    ((1.0 + excess) - exact).abs() / spacing
+                    ulps(1.0 + excess, mu_s * n / g)
                 };
                 let mut ws: Vec<Real> = (0..20_000)
                     .map(|_| slow.w_max * 10.0_f64.powf(-30.0 * uniform(&mut seed)))
                     .collect();
                 ws.extend([0.0, Real::from_bits(slow.w_max.to_bits() - 1)]);
                 for w in ws {
-                    worst = worst.max(ulps(w, LuGre::slow_level_excess(&slow, w)));
+                    worst = worst.max(off(w, LuGre::slow_level_excess(&slow, w)));
                 }
                 let mut ws: Vec<Real> = (0..20_000)
                     .map(|_| slow.w_max + (slow.w_mid - slow.w_max) * uniform(&mut seed))
                     .collect();
                 ws.extend([slow.w_max, Real::from_bits(slow.w_mid.to_bits() - 1)]);
                 for w in ws {
-                    worst_mid = worst_mid.max(ulps(w, LuGre::mid_level_excess(&slow, w)));
+                    worst_mid = worst_mid.max(off(w, LuGre::mid_level_excess(&slow, w)));
                 }
             }
         }
