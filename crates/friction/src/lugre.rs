@@ -125,7 +125,7 @@ impl LuGre {
                     - 1.0 / 40.0)
                 + 1.0 / 5040.0);
         let (q2, q4) = (q * q, q * q * (q * q));
-        let mid = [
+        let series = [
             beta * q,
             (beta * beta - 0.5 * beta) * q2,
             c3,
@@ -134,18 +134,15 @@ impl LuGre {
             b6 * (q4 * q2),
             b7 * (q4 * q2 * q),
         ];
-        let mid_applies = applies && (0.0..=1.0).contains(&beta) && mid[6].is_finite();
+        let mid_applies = applies && (0.0..=1.0).contains(&beta) && series[6].is_finite();
         let w_max = if applies {
             SMALL_ARGUMENT * (vs * vs)
         } else {
             -1.0
         };
         SlowConstants {
-            c1: mid[0],
-            c2: mid[1],
-            c3,
             w_max,
-            mid,
+            series,
             w_mid: if mid_applies {
                 MEDIUM_ARGUMENT * (vs * vs)
             } else {
@@ -159,14 +156,15 @@ impl LuGre {
     /// as a cubic in `w`: no division, no `exp`).
     #[inline(always)]
     fn slow_level_excess(slow: &SlowConstants, w: Real) -> Real {
-        (w * w).mul_add(slow.c3.mul_add(w, slow.c2), slow.c1 * w)
+        let [c1, c2, c3, ..] = slow.series;
+        (w * w).mul_add(c3.mul_add(w, c2), c1 * w)
     }
 
     /// `F_s/g(v) − 1` for [`SlowConstants::w_max`] `≤ w = v² <` [`SlowConstants::w_mid`]: the
     /// series to `w⁷` in Estrin's form (four dependent products after `w` instead of seven).
     #[inline(always)]
     fn mid_level_excess(slow: &SlowConstants, w: Real) -> Real {
-        let [m1, m2, m3, m4, m5, m6, m7] = slow.mid;
+        let [m1, m2, m3, m4, m5, m6, m7] = slow.series;
         let w2 = w * w;
         let w4 = w2 * w2;
         let low = w2.mul_add(m4.mul_add(w, m3), m2.mul_add(w, m1));
@@ -227,15 +225,12 @@ impl LuGre {
 /// Constants of [`LuGre::slow_step`] (functions of the parameters and the substep).
 #[derive(Clone, Copy, Debug)]
 struct SlowConstants {
-    /// Coefficients of `F_s/g − 1 = c1 w + c2 w² + c3 w³`, `w = v²` [s²/m², s⁴/m⁴, s⁶/m⁶].
-    c1: Real,
-    c2: Real,
-    c3: Real,
+    /// Coefficients of `F_s/g − 1 = Σ c_k w^k`, k = 1..7, `w = v²` [(s²/m²)^k]: the cubic
+    /// below `w_max` takes the first three, the series to `w⁷` all seven.
+    series: [Real; 7],
     /// `w` below which the cubic holds: `2⁻¹³ v_s²` [m²/s²]; −1 where the slow step does not
     /// apply.
     w_max: Real,
-    /// Coefficients of the series to `w⁷` for `w_max ≤ w < w_mid` [(s²/m²)^k].
-    mid: [Real; 7],
     /// `w` below which the series to `w⁷` holds: `2⁻⁶ v_s²` [m²/s²]; `w_max` where it does
     /// not apply.
     w_mid: Real,
