@@ -179,12 +179,18 @@ where
         .unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(&out)))
 }
 
+/// The Python interpreter the tests run: `RESODRIVE_PYTHON` (set by `tools/test` to its venv,
+/// which holds the pinned packages of `tools/requirements-test.txt`), else `python3`.
+pub fn python() -> Command {
+    Command::new(std::env::var_os("RESODRIVE_PYTHON").unwrap_or_else(|| "python3".into()))
+}
+
 /// `tests/python/read_mcap.py MCAP WAV`: the official Python `mcap` reader's and Python's
 /// `wave` module's view of the two files, as JSON. Missing python3 or `mcap` (the script's
 /// exit status 3) fails the test, never skips it.
 pub fn read_with_python(mcap: &Path, wav: &Path) -> serde_json::Value {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("python/read_mcap.py");
-    let output = match Command::new("python3")
+    let output = match python()
         .arg(&script)
         .arg(mcap)
         .arg(wav)
@@ -193,14 +199,14 @@ pub fn read_with_python(mcap: &Path, wav: &Path) -> serde_json::Value {
         Ok(output) => output,
         Err(e) => panic!(
             "cannot run python3 ({e}): this test needs python3 with the `mcap` package \
-             (`python3 -m pip install mcap`; CI installs it in .ci/run)"
+             (`tools/test` installs it in a local venv)"
         ),
     };
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
         output.status.code() != Some(3),
-        "the Python `mcap` module is missing: `python3 -m pip install mcap` (CI installs it \
-         in .ci/run). python said: {stderr}"
+        "the Python `mcap` module is missing: run the tests with `tools/test`, which installs \
+         it in a local venv. python said: {stderr}"
     );
     assert!(
         output.status.success(),
