@@ -323,9 +323,10 @@ impl StageConfig {
         let g = self.gravity_m_s2;
         let (sr, cr) = self.mounting.roll_rad.sin_cos();
         let (sp, cp) = self.mounting.pitch_rad.sin_cos();
-        // R = R_y(p) R_x(r); the world z axis in the base frame is the third row of R.
-        // R = [[cp, sp sr, sp cr], [0, cr, −sr], [−sp, cp sr, cp cr]].
-        [-g * sp * cr, g * sr, -g * cp * cr]
+        // R = R_y(p) R_x(r); the world z axis in the base frame is Rᵀ e_z, the third row
+        // of R = [[cp, sp sr, sp cr], [0, cr, −sr], [−sp, cp sr, cp cr]]: a positive pitch
+        // tips the base's +x end down, so gravity along base x is +g sin p.
+        [g * sp, -g * cp * sr, -g * cp * cr]
     }
 }
 

@@ -129,7 +129,9 @@ fn a_pitched_mounting_puts_gravity_along_a_horizontal_axis() {
     let load = engine.axes()[0].load;
     let m = st.carried_mass_kg(0);
     let g = st.gravity_m_s2;
-    assert!((load.external_force_n + m * g * pitch.sin()).abs() < 1e-12);
+    // A positive pitch about y turns base x towards −z: the +x end is downhill, so the
+    // weight pulls along +x.
+    assert!((load.external_force_n - m * g * pitch.sin()).abs() < 1e-12);
     let across = m * g * pitch.cos() + st.axes[0].guide_preload_n;
     assert!((load.guide_normal_load_n - across).abs() < 1e-12);
 }
