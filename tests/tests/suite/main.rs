@@ -71,6 +71,7 @@ mod stack_hard_stop;
 mod stack_inclined;
 mod stack_no_alloc;
 mod stack_non_orthogonality;
+mod stack_rapier_multibody;
 mod stack_reaction_load;
 mod stack_rotary;
 mod stack_single_axis;
