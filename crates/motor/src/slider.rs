@@ -31,6 +31,20 @@ impl TravelLimits {
             max_m: 0.5 * travel_m,
         }
     }
+
+    /// The hard stops applied to a step's end state `(x, v)` [m, m/s]: beyond a stop the
+    /// slider sits at the stop with its velocity into the stop removed (perfectly plastic);
+    /// within the travel both pass unchanged.
+    #[inline(always)]
+    pub fn stop(&self, position_m: Real, velocity_m_s: Real) -> (Real, Real) {
+        if position_m > self.max_m {
+            (self.max_m, velocity_m_s.min(0.0))
+        } else if position_m < self.min_m {
+            (self.min_m, velocity_m_s.max(0.0))
+        } else {
+            (position_m, velocity_m_s)
+        }
+    }
 }
 
 /// Forces of one slider substep, for traces.
@@ -114,15 +128,9 @@ impl Slider {
                 (applied - guide_out.friction_force_n).mul_add(dt_per_m, v),
             )
         };
-        let mut x_new = state.position_m + 0.5 * (v + v_new) * dt_s;
-        let mut v_new = v_new;
-        if x_new > self.travel.max_m {
-            x_new = self.travel.max_m;
-            v_new = v_new.min(0.0);
-        } else if x_new < self.travel.min_m {
-            x_new = self.travel.min_m;
-            v_new = v_new.max(0.0);
-        }
+        let (x_new, v_new) = self
+            .travel
+            .stop(state.position_m + 0.5 * (v + v_new) * dt_s, v_new);
         let acceleration = (v_new - v) / dt_s;
         state.position_m = x_new;
         state.velocity_m_s = v_new;
@@ -131,6 +139,27 @@ impl Slider {
             guide_friction_n: guide_out.friction_force_n,
             acceleration_m_s2: acceleration,
             drive_stuck: drive_out.stuck,
+        }
+    }
+
+    /// [`Slider::step`] for a substep that the drive law holds from rest (`state` at rest,
+    /// the law sticking with a capacity its applied force stays within) while the guide
+    /// estimate is +0: the drive friction balances the applied force, the guide carries
+    /// what is left (+0), the slider stays where it is. The same values `step` computes
+    /// there, without calling either law: a motor that knows a law holds (see
+    /// `FrictionLaw::holding_capacity_n`) takes held substeps through this.
+    #[inline(always)]
+    pub fn hold(&self, state: &mut AxisState, drive_force_n: Real, dt_s: Real) -> SliderStep {
+        let applied = drive_force_n + self.external_force_n;
+        let friction_n = applied - self.guide_estimate_n.get();
+        // As `step` at v = v_new = 0: x + ½(0 + 0)·dt (which turns −0 into +0).
+        state.position_m += 0.5 * (0.0 + 0.0) * dt_s;
+        state.velocity_m_s = 0.0;
+        SliderStep {
+            friction_n,
+            guide_friction_n: applied - friction_n,
+            acceleration_m_s2: 0.0,
+            drive_stuck: true,
         }
     }
 }

@@ -158,6 +158,13 @@ impl Texture {
         self.texture.eval_cached(&mut cursor.texture, x)
             + self.scatter.eval_cached(&mut cursor.scatter, x)
     }
+
+    /// The friction level `max(0, 1 + T(x) + S(x))` at `x` [m] through `cursor` (1 where
+    /// there is neither texture nor scatter).
+    #[inline]
+    pub fn level_cached(&self, cursor: &mut TextureCursor, x: Real) -> Real {
+        (1.0 + self.variation_cached(cursor, x)).max(0.0)
+    }
 }
 
 /// White noise smoothed by a circular Gaussian kernel of standard deviation L/2 (so the

@@ -249,15 +249,8 @@ impl InertiaStack {
                 (false, true) => (0.0, v_e + (f_e + f_f) * h / m_e),
                 (false, false) => (v_s + (f_s - f_f) * h / m_s, v_e + (f_e + f_f) * h / m_e),
             };
-            let mut x_s_new = state.position_m + 0.5 * (v_s + v_s_new) * h;
-            let mut v_s_new = v_s_new;
-            if x_s_new > travel.max_m {
-                x_s_new = travel.max_m;
-                v_s_new = v_s_new.min(0.0);
-            } else if x_s_new < travel.min_m {
-                x_s_new = travel.min_m;
-                v_s_new = v_s_new.max(0.0);
-            }
+            let (x_s_new, v_s_new) =
+                travel.stop(state.position_m + 0.5 * (v_s + v_s_new) * h, v_s_new);
             state.position_m = x_s_new;
             state.velocity_m_s = v_s_new;
             st.element_velocity_m_s = v_e_new;

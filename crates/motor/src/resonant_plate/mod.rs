@@ -23,18 +23,14 @@
 //! 4. **Vibrator rocking** (eqs. 11–16, [`crate::rocking`]): exact ZOH step under
 //!    `M = (force of the tip on the slider)·(d − w/2)`.
 //!
-//! # Evaluation order of the lumped contact (issue 7)
+//! # Files
 //!
-//! In the lumped model the modes do not depend on the slider, so a cycle runs in three
-//! passes: (1) the mode readings at all N_sub substeps at once, from per-slot power tables
-//! (`ModeBank::grid_sums`: independent across substeps, vectorized, an AVX2 build where the
-//! CPU has it), turned into `F_acx` and `N` in place; (2) the slider, substep by substep —
-//! the only serial chain — where a run of substeps held from rest by a Karnopp drive contact
-//! (`FrictionLaw::holding_capacity_n`) is taken without calling the laws; (3) the rocking
-//! over the whole cycle as one linear map (`RockingCycle`). The values equal the
-//! substep-by-substep recurrence within rounding (module tests), and the held runs equal
-//! the substep path bit for bit (`perf_dispatch` test). docs/performance.md has the
-//! figures.
+//! - `mod.rs`: the parameters and their validation, the derived figures (`inspect`), the
+//!   dispatch (friction laws monomorphized, then one table of kernels), the cycle outputs.
+//! - `reference.rs`: the substep loop written plainly in the order above (the reference the
+//!   fast kernels are held to).
+//! - `lumped.rs`: the lumped contact's fast kernel (three passes over the cycle).
+//! - `tip.rs`: the tip contact's substep loop.
 //!
 //! # Eq. 2: rectified or signed
 //!
@@ -54,16 +50,20 @@
 //! (`ellipse_phase_rad = −0.3`, the typical value): the tip then presses hardest while it
 //! moves forward. ψ > 0 reverses the thrust; ψ = 0 (a straight oblique line) gives none.
 
+mod lumped;
+mod tip;
+
 use crate::contact::{NormalContact, TipBody};
-use crate::lanes;
-use crate::modes::{Cx, ModeBank, Modes};
+use crate::modes::{ModeBank, Modes};
 use crate::rocking::{RockingCycle, RockingState, RockingZoh};
-use crate::texture::{Texture, TextureCursor};
-use crate::{Contacts, CycleInput, CycleOutput, Figure, MotorModel, Slider, SubstepProbe};
-use resodrive_core::{AxisState, Electrode, ParamError, Real, ServoClock, SubstepFrame, Waveform};
-use resodrive_friction::{ContactInput, Coulomb, FrictionLaw, LuGre, Stribeck};
+use crate::texture::Texture;
+use crate::{Contacts, CycleInput, CycleOutput, Figure, MotorModel, SubstepProbe};
+use lumped::LumpedGrid;
+use resodrive_core::{AxisState, Electrode, ParamError, Real, ServoClock, Waveform};
+use resodrive_friction::{Coulomb, FrictionLaw, LuGre, Stribeck};
 use std::any::Any;
-use std::f64::consts::{FRAC_1_PI, TAU};
+use std::f64::consts::TAU;
+use tip::MAX_CONTACT_OMEGA_H;
 
 /// Which reading of eq. 2 the lumped model uses (see the module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -253,55 +253,22 @@ impl Default for ResonantPlate {
     }
 }
 
-/// The direction-asymmetry factor `1 ± a` of the friction for motion (or push) `dir`.
+/// The friction-level factor of the drive contact, `level·(1 ± a)` (MODEL.md §2, "friction
+/// that is not one number"): `level = max(0, 1 + T(x) + S(x))` is the texture and scatter at
+/// the slider's position (1 without either), `a` the direction asymmetry, `dir` the
+/// direction of motion, or of the push while at rest (> 0 forward: `1 + a`; < 0: `1 − a`;
+/// 0: 1). The drive law sees the normal load times this factor.
 #[inline(always)]
-fn asymmetry_factor(dir: Real, asym: Real) -> Real {
-    if dir > 0.0 {
+fn friction_variation(level: Real, dir: Real, asym: Real) -> Real {
+    let a = if dir > 0.0 {
         1.0 + asym
     } else if dir < 0.0 {
         1.0 - asym
     } else {
         1.0
-    }
+    };
+    level * a
 }
-
-/// Per-substep buffers of the lumped contact (sized once for the substep count).
-#[derive(Clone, Debug, Default, PartialEq)]
-struct LumpedGrid {
-    /// Electrode A's reading, then the tangential force F_acx [N].
-    wa: Vec<Real>,
-    /// Electrode B's reading [N].
-    wb: Vec<Real>,
-    /// The normal reading, then the normal load N [N].
-    wy: Vec<Real>,
-    /// Drive friction of each substep [N] during the slider pass, then the moment on the
-    /// vibrator [N m].
-    moment: Vec<Real>,
-    /// Guide friction of each substep [N].
-    guide: Vec<Real>,
-}
-
-impl LumpedGrid {
-    fn resize(&mut self, n: usize) {
-        if self.wa.len() != n {
-            for v in [
-                &mut self.wa,
-                &mut self.wb,
-                &mut self.wy,
-                &mut self.moment,
-                &mut self.guide,
-            ] {
-                *v = vec![0.0; n];
-            }
-        }
-    }
-}
-
-/// Smallest fraction of a substep the tip contact splits off at a slip reversal.
-const MIN_SPLIT: Real = 1e-6;
-
-/// Largest `ω·h` the tip contact's explicit normal integration accepts.
-const MAX_CONTACT_OMEGA_H: Real = 0.25;
 
 impl ResonantPlate {
     /// Moment of inertia about the instantaneous centre I_IC = m_v(l² + w²)/12 + m_v d²
@@ -358,14 +325,8 @@ impl ResonantPlate {
     /// `direction` (> 0 forward, < 0 backward, 0 none): `max(0, 1 + T(x) + S(x))·(1 ± a)`.
     /// Valid after [`MotorModel::reset`].
     pub fn friction_factor(&self, position_m: Real, direction: Real) -> Real {
-        let asym = if direction > 0.0 {
-            1.0 + self.direction_asymmetry
-        } else if direction < 0.0 {
-            1.0 - self.direction_asymmetry
-        } else {
-            1.0
-        };
-        (1.0 + self.state.texture.variation(position_m)).max(0.0) * asym
+        let level = (1.0 + self.state.texture.variation(position_m)).max(0.0);
+        friction_variation(level, direction, self.direction_asymmetry)
     }
 
     /// Magnitude |A| of the mode envelope [N] driven by tone `index` of `electrode`, at the
@@ -415,422 +376,6 @@ impl ResonantPlate {
             self.state.body = Some(self.normal_contact().rest());
         }
     }
-
-    /// One cycle of the lumped contact: [`Self::cycle_lumped_body`] compiled for AVX2 and FMA
-    /// where the CPU has them (checked at run time), else for the baseline. The laws' explicit
-    /// `mul_add`s are single-rounded either way (a libm call without FMA hardware), and the
-    /// compiler fuses nothing else, so both builds give the same bits. A contact without
-    /// texture, scatter or direction asymmetry (the common case) runs a loop built without
-    /// them.
-    // The one `unsafe` here: calling the AVX2/FMA build after checking the CPU has both.
-    #[allow(unsafe_code)]
-    #[inline(always)]
-    fn cycle_lumped<D: FrictionLaw + ?Sized, G: FrictionLaw + ?Sized, const WANT: bool>(
-        &mut self,
-        input: &CycleInput,
-        state: &mut AxisState,
-        drive: &mut D,
-        guide: &mut G,
-        probe: &mut dyn SubstepProbe,
-    ) -> Sums {
-        let plain =
-            self.texture_amplitude == 0.0 && self.scatter == 0.0 && self.direction_asymmetry == 0.0;
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("fma") && std::arch::is_x86_feature_detected!("avx2")
-        {
-            // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe {
-                if plain {
-                    self.cycle_lumped_fma::<D, G, WANT, true>(input, state, drive, guide, probe)
-                } else {
-                    self.cycle_lumped_fma::<D, G, WANT, false>(input, state, drive, guide, probe)
-                }
-            };
-        }
-        if plain {
-            self.cycle_lumped_body::<D, G, WANT, true>(input, state, drive, guide, probe)
-        } else {
-            self.cycle_lumped_body::<D, G, WANT, false>(input, state, drive, guide, probe)
-        }
-    }
-
-    /// [`Self::cycle_lumped_body`] compiled for AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    fn cycle_lumped_fma<
-        D: FrictionLaw + ?Sized,
-        G: FrictionLaw + ?Sized,
-        const WANT: bool,
-        const PLAIN: bool,
-    >(
-        &mut self,
-        input: &CycleInput,
-        state: &mut AxisState,
-        drive: &mut D,
-        guide: &mut G,
-        probe: &mut dyn SubstepProbe,
-    ) -> Sums {
-        self.cycle_lumped_body::<D, G, WANT, PLAIN>(input, state, drive, guide, probe)
-    }
-
-    /// The lumped cycle; `PLAIN`: no texture, no scatter, no direction asymmetry.
-    #[inline(always)]
-    fn cycle_lumped_body<
-        D: FrictionLaw + ?Sized,
-        G: FrictionLaw + ?Sized,
-        const WANT: bool,
-        const PLAIN: bool,
-    >(
-        &mut self,
-        input: &CycleInput,
-        state: &mut AxisState,
-        drive: &mut D,
-        guide: &mut G,
-        probe: &mut dyn SubstepProbe,
-    ) -> Sums {
-        let n = input.clock.substeps as usize;
-        let h = input.clock.substep_s();
-        let t0 = input.clock.cycle_start_s(input.cycle);
-        let slider = Slider {
-            mass_kg: input.moving_mass_kg,
-            external_force_n: input.external_force_n,
-            guide_normal_load_n: input.guide_normal_load_n,
-            travel: input.travel,
-            guide_estimate_n: Default::default(),
-        };
-        let press = 2.0 * self.preload_n; // eq. 2: N = 2F_p − F_acy
-        let reading = self.normal_load;
-        let lever = self.rocking_lever_m();
-        let varies = !PLAIN && (self.texture_amplitude != 0.0 || self.scatter != 0.0);
-        let asym = if PLAIN { 0.0 } else { self.direction_asymmetry };
-        let want = WANT;
-        let PlateState {
-            modes,
-            rocking,
-            zoh,
-            cycle,
-            grid,
-            texture,
-            held: held_last,
-            ..
-        } = &mut self.state;
-        let LumpedGrid {
-            wa: force,
-            wb,
-            wy: normal,
-            moment,
-            guide: guide_n,
-        } = grid;
-        // 1. The modes at every substep (independent of the slider in the lumped model):
-        // then wa becomes F_acx and wy the normal load N, in place.
-        modes.grid_sums(reading == NormalLoad::Averaged, force, wb, normal);
-        let (force, wb, normal) = (&mut force[..n], &wb[..n], &mut normal[..n]);
-        match reading {
-            // Carrier means of the rectified push and load: envelope/π each (eqs. 2, 6
-            // averaged over one 156 kHz period).
-            NormalLoad::Averaged => {
-                for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
-                    *f = (*f - b) * FRAC_1_PI;
-                    *w = (press - *w * FRAC_1_PI).max(0.0);
-                }
-            }
-            NormalLoad::Signed => {
-                for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
-                    *f -= b;
-                    *w = (press - *w).max(0.0);
-                }
-            }
-            NormalLoad::Rectified => {
-                for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
-                    *f = f.max(0.0) - b.max(0.0);
-                    *w = (press - w.max(0.0)).max(0.0);
-                }
-            }
-            // The pusher touches the slider only while it pushes (w_y ≥ 0; at rest it
-            // presses and self-locks); between pushes it is lifted off and the slider
-            // coasts on its guide.
-            NormalLoad::Gated => {
-                for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
-                    if *w >= 0.0 {
-                        *f = f.max(0.0) - b.max(0.0);
-                        *w = (press - *w).max(0.0);
-                    } else {
-                        *f = 0.0;
-                        *w = 0.0;
-                    }
-                }
-            }
-        }
-        let mut sums = Sums {
-            drive: lanes::sum(force),
-            normal: lanes::sum(normal),
-            ..Sums::default()
-        };
-        // 2. The slider, substep by substep (the only serial chain).
-        //
-        // Held runs (issue 7, "stuck intervals"): once a substep has been held from rest by a
-        // drive law with Karnopp holding (`FrictionLaw::holding_capacity_n`) and the guide
-        // carried nothing, every following substep whose push stays within the capacity is
-        // known without calling the laws: friction = push, guide 0, the slider at rest. The
-        // run takes exactly the values `Slider::step` would (perf_dispatch test: bit for bit
-        // against a law that declines the shortcut), at a fraction of the cost.
-        // The loop stores each substep's drive friction (in `moment`) and guide friction; their
-        // sums and the moments follow in vectorized passes after it.
-        let (moment, guide_n) = (&mut moment[..n], &mut guide_n[..n]);
-        let mut shown = *rocking;
-        let mut cursor = TextureCursor::default();
-        let guide_holds = guide
-            .holding_capacity_n(input.guide_normal_load_n)
-            .is_some();
-        let mut held = *held_last && guide_holds;
-        let mut j = 0;
-        while j < n {
-            if held {
-                let tex = if varies {
-                    (1.0 + texture.variation_cached(&mut cursor, state.position_m)).max(0.0)
-                } else {
-                    1.0
-                };
-                let start = j;
-                while j < n {
-                    let f_acx = force[j];
-                    let push = f_acx + input.external_force_n;
-                    let mut factor = asymmetry_factor(push, asym);
-                    if varies {
-                        factor *= tex;
-                    }
-                    let load = normal[j] * factor;
-                    match drive.holding_capacity_n(load) {
-                        Some(capacity) if push.abs() <= capacity => {}
-                        _ => break,
-                    }
-                    // As Slider::step: drive friction = applied − guide estimate (0), the
-                    // guide sees applied − friction = 0 and holds 0.
-                    let friction_n = push - 0.0;
-                    moment[j] = friction_n;
-                    guide_n[j] = push - friction_n;
-                    if want {
-                        zoh.step(&mut shown, (f_acx - friction_n) * lever);
-                        probe.substep(&SubstepFrame {
-                            t_s: t0 + (j + 1) as Real * h,
-                            position_m: state.position_m + 0.0,
-                            velocity_m_s: 0.0,
-                            acceleration_m_s2: 0.0,
-                            drive_force_n: f_acx,
-                            normal_load_n: load,
-                            friction_n,
-                            guide_friction_n: guide_n[j],
-                            vibrator_angle_rad: shown.angle_rad,
-                        });
-                    }
-                    j += 1;
-                }
-                if j > start {
-                    // Slider::step at rest: x + ½(0 + 0)h (turns −0 into +0), v = 0.
-                    state.position_m += 0.5 * (0.0 + 0.0) * h;
-                }
-                if j == n {
-                    break; // held to the end of the cycle
-                }
-            }
-            let (f_acx, load) = (force[j], normal[j]);
-            let v = state.velocity_m_s;
-            let push = f_acx + input.external_force_n;
-            // The direction matters only to an asymmetric contact (a constant of the run).
-            let mut factor = if asym != 0.0 {
-                asymmetry_factor(if v != 0.0 { v } else { push }, asym)
-            } else {
-                1.0
-            };
-            if varies {
-                factor *= (1.0 + texture.variation_cached(&mut cursor, state.position_m)).max(0.0);
-            }
-            let step = slider.step(state, f_acx, load * factor, &mut *drive, &mut *guide, h);
-            moment[j] = step.friction_n;
-            guide_n[j] = step.guide_friction_n;
-            held = guide_holds
-                && v == 0.0
-                && step.drive_stuck
-                && state.velocity_m_s == 0.0
-                && slider.guide_estimate_n.get().to_bits() == 0; // +0 exactly
-            if want {
-                zoh.step(&mut shown, (f_acx - step.friction_n) * lever);
-                probe.substep(&SubstepFrame {
-                    t_s: t0 + (j + 1) as Real * h,
-                    position_m: state.position_m,
-                    velocity_m_s: state.velocity_m_s,
-                    acceleration_m_s2: step.acceleration_m_s2,
-                    drive_force_n: f_acx,
-                    normal_load_n: load,
-                    friction_n: step.friction_n,
-                    guide_friction_n: step.guide_friction_n,
-                    vibrator_angle_rad: shown.angle_rad,
-                });
-            }
-            j += 1;
-        }
-        *held_last = held;
-        sums.friction = lanes::sum(moment);
-        sums.guide = lanes::sum(guide_n);
-        for (m, f) in moment.iter_mut().zip(&*force) {
-            *m = (f - *m) * lever;
-        }
-        // 3. The rocking (eqs. 11–16) over the whole cycle under the substep moments.
-        cycle.advance(rocking, moment);
-        sums.tip_force = sums.drive - sums.friction;
-        sums
-    }
-
-    fn cycle_tip<D: FrictionLaw + ?Sized, G: FrictionLaw + ?Sized>(
-        &mut self,
-        input: &CycleInput,
-        waveform: &Waveform,
-        state: &mut AxisState,
-        drive: &mut D,
-        guide: &mut G,
-        probe: &mut dyn SubstepProbe,
-    ) -> Sums {
-        let n = input.clock.substeps as usize;
-        let h = input.clock.substep_s();
-        let t0 = input.clock.cycle_start_s(input.cycle);
-        let m = input.moving_mass_kg;
-        let f_ext = input.external_force_n;
-        let travel = input.travel;
-        let normal_contact = self.normal_contact();
-        let compliance = self.tip_compliance_m_per_n;
-        let shift = Cx::expi(self.ellipse_phase_rad);
-        let lever = self.rocking_lever_m();
-        let varies = self.texture_amplitude != 0.0 || self.scatter != 0.0;
-        let asym = self.direction_asymmetry;
-        let push_dir = waveform.electrode.sign();
-        let want = probe.wants_substeps();
-        let st = &mut self.state;
-        let mut body = st.body.unwrap_or_else(|| normal_contact.rest());
-        let mut now = st.modes.tip(shift);
-        let mut normal_now =
-            normal_contact.force(&body, compliance * now.y, compliance * now.y_dot);
-        let mut cursor = TextureCursor::default();
-        let mut guide_estimate = st.guide_friction_n;
-        let mut last_friction = st.tip_friction_n;
-        let mut sums = Sums::default();
-        for j in 0..n {
-            st.modes.advance();
-            let next = st.modes.tip(shift);
-            normal_contact.step_body(&mut body, normal_now, h);
-            let normal_next =
-                normal_contact.force(&body, compliance * next.y, compliance * next.y_dot);
-            let normal = 0.5 * (normal_now + normal_next);
-
-            let v = state.velocity_m_s;
-            let tip_velocity = compliance * now.x_dot;
-            let tip_velocity_next = compliance * next.x_dot;
-            let tip_acceleration = (tip_velocity_next - tip_velocity) / h;
-            let dir = if v != 0.0 { v } else { push_dir };
-            let mut factor = if dir > 0.0 { 1.0 + asym } else { 1.0 - asym };
-            if varies {
-                factor *=
-                    (1.0 + st.texture.variation_cached(&mut cursor, state.position_m)).max(0.0);
-            }
-            // Slip frame: m d(v − u̇_x)/dt = F_ext − F_guide − m ü_x − F_f.
-            let slip = v - tip_velocity;
-            let applied = f_ext - guide_estimate - m * tip_acceleration;
-            let slip_end = slip + (applied - last_friction) * h / m;
-            let crossing = if slip != 0.0 && (slip > 0.0) != (slip_end > 0.0) {
-                slip / (slip - slip_end)
-            } else {
-                1.0
-            };
-            let (friction, stuck) = if crossing > MIN_SPLIT && crossing < 1.0 - MIN_SPLIT {
-                // The tip's motion reverses the slip inside the substep: split it there, so
-                // the law sees the reversal as a start from rest (it sticks only if the
-                // applied force stays within the static level) instead of a crossing.
-                let dt1 = crossing * h;
-                let dt2 = h - dt1;
-                let dn = normal_next - normal_now;
-                let first = drive.step(&ContactInput {
-                    velocity_m_s: slip,
-                    normal_load_n: (normal_now + 0.5 * crossing * dn) * factor,
-                    applied_force_n: applied,
-                    mass_kg: m,
-                    dt_s: dt1,
-                });
-                let second = drive.step(&ContactInput {
-                    velocity_m_s: 0.0,
-                    normal_load_n: (normal_now + 0.5 * (1.0 + crossing) * dn) * factor,
-                    applied_force_n: applied,
-                    mass_kg: m,
-                    dt_s: dt2,
-                });
-                last_friction = second.friction_force_n;
-                (
-                    (first.friction_force_n * dt1 + second.friction_force_n * dt2) / h,
-                    second.stuck,
-                )
-            } else {
-                let out = drive.step(&ContactInput {
-                    velocity_m_s: slip,
-                    normal_load_n: normal * factor,
-                    applied_force_n: applied,
-                    mass_kg: m,
-                    dt_s: h,
-                });
-                last_friction = out.friction_force_n;
-                (out.friction_force_n, out.stuck)
-            };
-            let tip_force = -friction; // force of the tip on the slider
-            let guide_in = ContactInput {
-                velocity_m_s: v,
-                normal_load_n: input.guide_normal_load_n,
-                applied_force_n: f_ext + tip_force,
-                mass_kg: m,
-                dt_s: h,
-            };
-            let guide_out = guide.step(&guide_in);
-            guide_estimate = guide_out.friction_force_n;
-            let mut v_new = if stuck {
-                tip_velocity_next
-            } else {
-                guide_out.velocity_after(&guide_in)
-            };
-            let mut x_new = state.position_m + 0.5 * (v + v_new) * h;
-            if x_new > travel.max_m {
-                x_new = travel.max_m;
-                v_new = v_new.min(0.0);
-            } else if x_new < travel.min_m {
-                x_new = travel.min_m;
-                v_new = v_new.max(0.0);
-            }
-            let acceleration = (v_new - v) / h;
-            state.position_m = x_new;
-            state.velocity_m_s = v_new;
-            st.zoh.step(&mut st.rocking, tip_force * lever);
-
-            sums.drive += tip_force;
-            sums.normal += normal;
-            sums.friction += friction;
-            sums.guide += guide_out.friction_force_n;
-            sums.tip_force += tip_force;
-            if want {
-                probe.substep(&SubstepFrame {
-                    t_s: t0 + (j + 1) as Real * h,
-                    position_m: x_new,
-                    velocity_m_s: v_new,
-                    acceleration_m_s2: acceleration,
-                    drive_force_n: tip_force,
-                    normal_load_n: normal,
-                    friction_n: friction,
-                    guide_friction_n: guide_out.friction_force_n,
-                    vibrator_angle_rad: st.rocking.angle_rad,
-                });
-            }
-            now = next;
-            normal_now = normal_next;
-        }
-        st.body = Some(body);
-        st.guide_friction_n = guide_estimate;
-        st.tip_friction_n = last_friction;
-        sums
-    }
 }
 
 /// Per-cycle sums of the substep quantities.
@@ -879,15 +424,7 @@ impl ResonantPlate {
             .modes
             .begin_cycle(waveform, &self.modes, t0, h, period, offset);
         let angle_start = self.state.rocking.angle_rad;
-        let sums = match self.contact {
-            ContactKind::Lumped if probe.wants_substeps() => {
-                self.cycle_lumped::<D, G, true>(input, state, drive, guide, probe)
-            }
-            ContactKind::Lumped => {
-                self.cycle_lumped::<D, G, false>(input, state, drive, guide, probe)
-            }
-            ContactKind::Tip => self.cycle_tip(input, waveform, state, drive, guide, probe),
-        };
+        let sums = self.run_kernel(input, waveform, state, drive, guide, probe);
         let inv_n = 1.0 / n as Real;
         let angle_end = self.state.rocking.angle_rad;
         CycleOutput {
@@ -905,6 +442,56 @@ impl ResonantPlate {
     }
 }
 
+impl ResonantPlate {
+    /// The kernel table: which substep loop runs this cycle, decided once per cycle from
+    /// the contact model, whether substep frames are wanted (`WANT`), whether the drive
+    /// contact is plain (`PLAIN`: no texture, no scatter, no direction asymmetry, so the
+    /// loop is built without them) and whether the CPU has AVX2 and FMA (checked at run
+    /// time; the lumped kernel is then compiled for them). The laws' explicit `mul_add`s are
+    /// single-rounded in both builds (a libm call without FMA hardware) and the compiler
+    /// fuses nothing else, so the two builds give the same bits.
+    // The one `unsafe` here: the AVX2/FMA build, called only where `fma` says the CPU has both.
+    #[allow(unsafe_code)]
+    #[inline(always)]
+    fn run_kernel<D: FrictionLaw + ?Sized, G: FrictionLaw + ?Sized>(
+        &mut self,
+        input: &CycleInput,
+        waveform: &Waveform,
+        state: &mut AxisState,
+        drive: &mut D,
+        guide: &mut G,
+        probe: &mut dyn SubstepProbe,
+    ) -> Sums {
+        if self.contact == ContactKind::Tip {
+            return self.cycle_tip(input, waveform, state, drive, guide, probe);
+        }
+        let want = probe.wants_substeps();
+        let plain =
+            self.texture_amplitude == 0.0 && self.scatter == 0.0 && self.direction_asymmetry == 0.0;
+        let fma = lumped::has_avx2_fma();
+        let (i, s, d, g, p) = (input, state, drive, guide, probe);
+        // SAFETY (every `fma = true` arm): the CPU has AVX2 and FMA.
+        match (fma, want, plain) {
+            (true, true, true) => unsafe {
+                self.cycle_lumped_fma::<D, G, true, true>(i, s, d, g, p)
+            },
+            (true, true, false) => unsafe {
+                self.cycle_lumped_fma::<D, G, true, false>(i, s, d, g, p)
+            },
+            (true, false, true) => unsafe {
+                self.cycle_lumped_fma::<D, G, false, true>(i, s, d, g, p)
+            },
+            (true, false, false) => unsafe {
+                self.cycle_lumped_fma::<D, G, false, false>(i, s, d, g, p)
+            },
+            (false, true, true) => self.cycle_lumped_body::<D, G, true, true>(i, s, d, g, p),
+            (false, true, false) => self.cycle_lumped_body::<D, G, true, false>(i, s, d, g, p),
+            (false, false, true) => self.cycle_lumped_body::<D, G, false, true>(i, s, d, g, p),
+            (false, false, false) => self.cycle_lumped_body::<D, G, false, false>(i, s, d, g, p),
+        }
+    }
+}
+
 #[typetag::serde(name = "resonant_plate")]
 impl MotorModel for ResonantPlate {
     fn integrate_cycle(
@@ -915,7 +502,7 @@ impl MotorModel for ResonantPlate {
         contacts: Contacts<'_>,
         probe: &mut dyn SubstepProbe,
     ) -> CycleOutput {
-        // Dispatch (DESIGN.md, "the servo step"; issue 7). Through `dyn FrictionLaw` the
+        // Dispatch (DESIGN.md, "the servo step"). Through `dyn FrictionLaw` the
         // loop makes two virtual calls per substep; `resodrive bench` measured that at
         // 1.2–1.6× the same loop monomorphized (docs/performance.md), above the 25 %
         // DESIGN.md allows. Decision: recognise the built-in laws here, once per servo
