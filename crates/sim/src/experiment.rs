@@ -1,9 +1,14 @@
 //! One experiment: a stage, a trajectory per axis, a duration and a seed; the servo loop
-//! run to the end (or until stopped), the per-cycle series kept, and the summary figures
-//! of DESIGN.md (`run --json`) computed from them.
+//! run to the end (or until stopped), and the summary figures of DESIGN.md (`run --json`)
+//! computed as it goes, in streaming form ([`crate::metrics`]'s `Streaming*`), so that a
+//! run's memory does not grow with its duration. The per-cycle series are kept too when
+//! asked ([`RunOptions::keep_series`], what [`run`] does for analyses of short runs).
 
 use crate::engine::Engine;
-use crate::metrics;
+use crate::metrics::{
+    self, DOMINANT_BAND_HZ, RunningErrorStats, StreamingRipple, StreamingSlope, StreamingSpectrum,
+    StreamingStickSlip, VELOCITY_RIPPLE_WINDOW_S,
+};
 use crate::stage::StageConfig;
 use crate::trajectory::Trajectory;
 use resodrive_core::{AxisFrame, Real, TraceSink};
@@ -68,18 +73,161 @@ impl AxisSeries {
     }
 }
 
-/// Keeps the series (capacity reserved up front, so the servo loop does not reallocate)
-/// and forwards everything to an inner sink.
+/// Servo cycles of series reserved up front at most (the series of longer runs grow as they
+/// go): 2^20 cycles are 52 s at 20 kHz, 59 MB for one axis' seven series.
+const MAX_RESERVED_CYCLES: u64 = 1 << 20;
+
+/// What a run keeps besides its summary.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Keep every cycle's [`AxisSeries`] in [`RunOutcome::series`] (56 B per cycle and
+    /// axis: 1.1 MB per simulated second at 20 kHz); without, the series are empty and the
+    /// memory is flat in the duration.
+    pub keep_series: bool,
+    /// A contour error to accumulate ([`RunOutcome::contour`]).
+    pub contour: Option<ContourRequest>,
+}
+
+/// The contour error of an XY move, accumulated while running.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContourRequest {
+    /// Distance of the true position of axes `x`, `y` from the circle of `radius_m` [m]
+    /// about `centre_m` [m] ([`metrics::circle_contour_error`]).
+    Circle {
+        /// Index of the x axis.
+        x: usize,
+        /// Index of the y axis.
+        y: usize,
+        /// Centre of the circle [m].
+        centre_m: [Real; 2],
+        /// Radius [m].
+        radius_m: Real,
+    },
+    /// The following error's part normal to the commanded velocity
+    /// ([`metrics::contour_error`]).
+    Path {
+        /// Index of the x axis.
+        x: usize,
+        /// Index of the y axis.
+        y: usize,
+    },
+}
+
+/// The summary figures of one axis, accumulated one servo cycle at a time after the
+/// settle time.
+struct AxisMetrics {
+    settle_samples: usize,
+    seen: usize,
+    error: RunningErrorStats,
+    slope: StreamingSlope,
+    ripple: StreamingRipple,
+    stick_slip: StreamingStickSlip,
+    noise: StreamingSpectrum,
+}
+
+impl AxisMetrics {
+    fn new(settle_samples: usize, servo_rate_hz: Real) -> Self {
+        Self {
+            settle_samples,
+            seen: 0,
+            error: RunningErrorStats::default(),
+            slope: StreamingSlope::default(),
+            ripple: StreamingRipple::new(1.0 / servo_rate_hz, VELOCITY_RIPPLE_WINDOW_S),
+            stick_slip: StreamingStickSlip::new(STICK_THRESHOLD_M_S),
+            noise: StreamingSpectrum::new(servo_rate_hz),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, f: &AxisFrame) {
+        let k = self.seen;
+        self.seen += 1;
+        if k < self.settle_samples {
+            return;
+        }
+        self.error.push(f.error_m);
+        self.slope.push(f.position_m);
+        self.ripple.push(f.position_m);
+        self.stick_slip.push(f.velocity_m_s);
+        self.noise.push(f.vibrator_tip_velocity_m_s);
+    }
+
+    fn summary(&self, servo_rate_hz: Real) -> AxisSummary {
+        let stats = self.error.stats();
+        AxisSummary {
+            max_abs_error_nm: stats.max_abs_m * 1e9,
+            rms_error_nm: stats.rms_m * 1e9,
+            mean_velocity_mm_s: self.slope.slope(1.0 / servo_rate_hz) * 1e3,
+            velocity_ripple: self.ripple.ripple(),
+            noise_level_db: self.noise.level_db(),
+            dominant_rad_s: self.noise.dominant_rad_s(DOMINANT_BAND_HZ),
+            stick_slip_rad_s: self.stick_slip.frequency_rad_s(servo_rate_hz),
+        }
+    }
+}
+
+/// Accumulates the metrics (and the series, when kept) and forwards everything to an
+/// inner sink.
 struct Collector<'a, S: TraceSink + ?Sized> {
+    keep_series: bool,
     series: Vec<AxisSeries>,
+    metrics: Vec<AxisMetrics>,
+    contour: Option<(ContourRequest, RunningErrorStats)>,
+    settle_samples: usize,
+    cycles: usize,
     inner: &'a mut S,
+}
+
+impl<S: TraceSink + ?Sized> Collector<'_, S> {
+    fn push_contour(&mut self, axes: &[AxisFrame]) {
+        let Some((request, stats)) = &mut self.contour else {
+            return;
+        };
+        match *request {
+            ContourRequest::Circle {
+                x,
+                y,
+                centre_m,
+                radius_m,
+            } => {
+                if let (Some(fx), Some(fy)) = (axes.get(x), axes.get(y)) {
+                    stats.push(
+                        ((fx.position_m - centre_m[0]).hypot(fy.position_m - centre_m[1])
+                            - radius_m)
+                            .abs(),
+                    );
+                }
+            }
+            ContourRequest::Path { x, y } => {
+                if let (Some(fx), Some(fy)) = (axes.get(x), axes.get(y)) {
+                    let (ex, ey) = (fx.error_m, fy.error_m);
+                    let (vx, vy) = (fx.command_velocity_m_s, fy.command_velocity_m_s);
+                    let speed = vx.hypot(vy);
+                    stats.push(if speed > 0.0 {
+                        (ex * (vy / speed) - ey * (vx / speed)).abs()
+                    } else {
+                        ex.hypot(ey)
+                    });
+                }
+            }
+        }
+    }
 }
 
 impl<S: TraceSink + ?Sized> TraceSink for Collector<'_, S> {
     fn servo(&mut self, cycle: u64, t_s: Real, axes: &[AxisFrame]) {
-        for (s, f) in self.series.iter_mut().zip(axes) {
-            s.push(f);
+        if self.keep_series {
+            for (s, f) in self.series.iter_mut().zip(axes) {
+                s.push(f);
+            }
         }
+        for (m, f) in self.metrics.iter_mut().zip(axes) {
+            m.push(f);
+        }
+        if self.cycles >= self.settle_samples {
+            self.push_contour(axes);
+        }
+        self.cycles += 1;
         self.inner.servo(cycle, t_s, axes);
     }
     fn wants_substeps(&self) -> bool {
@@ -122,8 +270,12 @@ pub struct RunOutcome {
     pub failure: Option<String>,
     /// Wall-clock time of the servo loop [s].
     pub wall_s: Real,
-    /// Per-axis series.
+    /// Per-axis series; empty unless [`RunOptions::keep_series`] ([`run`] keeps them).
     pub series: Vec<AxisSeries>,
+    /// Per-axis summary figures, accumulated while running ([`RunOutcome::axis_summary`]).
+    pub summaries: Vec<AxisSummary>,
+    /// The contour error of [`RunOptions::contour`], when asked for.
+    pub contour: Option<ContourErrorNm>,
     /// Per-axis names.
     pub axis_names: Vec<String>,
     /// The drive scheme of the first axis (`"dsdf"`).
@@ -139,33 +291,16 @@ pub struct RunOutcome {
 pub const STICK_THRESHOLD_M_S: Real = 1e-8;
 
 impl RunOutcome {
-    /// Summary figures of axis `i`.
+    /// Summary figures of axis `i` (accumulated while running, in streaming form: max and
+    /// RMS error and the stick-slip rate equal the slice functions of [`metrics`] bit for
+    /// bit, the mean velocity and ripple to rounding, the noise figures exactly up to
+    /// [`metrics::WELCH_SEGMENT_SAMPLES`] measured cycles and as Welch's average beyond).
     pub fn axis_summary(&self, i: usize) -> AxisSummary {
-        let s = &self.series[i];
-        let dt = 1.0 / self.servo_rate_hz;
-        let settle = ((self.settle_s / dt).round() as usize).min(s.error_m.len());
-        let stats = metrics::following_error(&s.error_m, settle);
-        let noise = &s.vibrator_tip_velocity_m_s[settle..];
-        AxisSummary {
-            max_abs_error_nm: stats.max_abs_m * 1e9,
-            rms_error_nm: stats.rms_m * 1e9,
-            mean_velocity_mm_s: metrics::mean_velocity(&s.position_m, dt, settle) * 1e3,
-            velocity_ripple: metrics::velocity_ripple(&s.position_m, dt, settle, 1e-3),
-            noise_level_db: metrics::a_weighted_velocity_level_db(noise, self.servo_rate_hz),
-            dominant_rad_s: metrics::dominant_frequency_rad_s(
-                noise,
-                self.servo_rate_hz,
-                (5.0, 2000.0),
-            ),
-            stick_slip_rad_s: metrics::stick_slip_frequency_rad_s(
-                &s.velocity_m_s[settle..],
-                self.servo_rate_hz,
-                STICK_THRESHOLD_M_S,
-            ),
-        }
+        self.summaries[i].clone()
     }
 
-    /// Contour error of the XY path of axes `x` and `y` after the settle time [nm]: for a
+    /// Contour error of the kept series (see [`RunOptions::keep_series`]; zero without) of
+    /// the XY path of axes `x` and `y` after the settle time [nm]: for a
     /// circle (`Some((centre_m, radius_m))`) the distance of the true position from the
     /// circle ([`metrics::circle_contour_error`]), otherwise the part of the following
     /// error normal to the commanded velocity ([`metrics::contour_error`]).
@@ -219,7 +354,8 @@ impl RunOutcome {
             servo_steps_per_s: self.servo_steps as Real / wall,
             realtime_factor: self.simulated_s / wall,
             interrupted: self.interrupted,
-            contour_error_nm: None,
+            contour_error_nm: self.contour,
+            peak_rss_mb: None,
         }
     }
 }
@@ -248,6 +384,10 @@ pub struct RunSummary {
     /// Contour error of an XY move ([`RunOutcome::contour_error_nm`]), when there is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contour_error_nm: Option<ContourErrorNm>,
+    /// Peak resident memory of the process [MB] (the OS's high-water mark, VmHWM), when the
+    /// caller measured it (`run --json` does): 10–20 MB for a one-axis run of any duration.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_rss_mb: Option<Real>,
 }
 
 /// Contour error statistics of an XY move [nm].
@@ -259,11 +399,29 @@ pub struct ContourErrorNm {
     pub rms: Real,
 }
 
-/// Runs `spec` on `stage`, forwarding every frame to `sink`. `progress(done, total)` is
-/// called every 1000 cycles; `stop` is polled at every servo boundary.
+/// Runs `spec` on `stage`, forwarding every frame to `sink` and keeping the series
+/// ([`run_with`] with [`RunOptions::keep_series`]). `progress(done, total)` is called every
+/// 1000 cycles; `stop` is polled at every servo boundary.
 pub fn run<S: TraceSink + ?Sized>(
     stage: &StageConfig,
     spec: &RunSpec,
+    sink: &mut S,
+    progress: &mut dyn FnMut(u64, u64),
+    stop: &AtomicBool,
+) -> RunOutcome {
+    let options = RunOptions {
+        keep_series: true,
+        contour: None,
+    };
+    run_with(stage, spec, &options, sink, progress, stop)
+}
+
+/// Runs `spec` on `stage` as [`run`] does, keeping what `options` asks for: without the
+/// series the memory does not depend on the duration.
+pub fn run_with<S: TraceSink + ?Sized>(
+    stage: &StageConfig,
+    spec: &RunSpec,
+    options: &RunOptions,
     sink: &mut S,
     progress: &mut dyn FnMut(u64, u64),
     stop: &AtomicBool,
@@ -276,10 +434,30 @@ pub fn run<S: TraceSink + ?Sized>(
         .map(|a| a.drive_name().to_string())
         .unwrap_or_default();
     let axis_names = engine.axes().iter().map(|a| a.name.clone()).collect();
+    let dt = 1.0 / stage.servo_rate_hz;
+    let settle_samples = (spec.settle_s / dt).round() as usize;
+    let reserve = if options.keep_series {
+        total.min(MAX_RESERVED_CYCLES) as usize
+    } else {
+        0
+    };
     let mut collector = Collector {
-        series: (0..stage.axes.len())
-            .map(|_| AxisSeries::with_capacity(total as usize))
+        keep_series: options.keep_series,
+        series: if options.keep_series {
+            (0..stage.axes.len())
+                .map(|_| AxisSeries::with_capacity(reserve))
+                .collect()
+        } else {
+            Vec::new()
+        },
+        metrics: (0..stage.axes.len())
+            .map(|_| AxisMetrics::new(settle_samples, stage.servo_rate_hz))
             .collect(),
+        contour: options
+            .contour
+            .map(|request| (request, RunningErrorStats::default())),
+        settle_samples,
+        cycles: 0,
         inner: sink,
     };
     let start = std::time::Instant::now();
@@ -309,13 +487,28 @@ pub fn run<S: TraceSink + ?Sized>(
         }
     }
     progress(engine.cycle(), total);
+    let wall_s = start.elapsed().as_secs_f64();
+    let summaries = collector
+        .metrics
+        .iter()
+        .map(|m| m.summary(stage.servo_rate_hz))
+        .collect();
+    let contour = collector.contour.map(|(_, stats)| {
+        let stats = stats.stats();
+        ContourErrorNm {
+            max: stats.max_abs_m * 1e9,
+            rms: stats.rms_m * 1e9,
+        }
+    });
     RunOutcome {
         servo_steps: engine.cycle(),
         simulated_s: engine.time_s(),
         interrupted,
         failure,
-        wall_s: start.elapsed().as_secs_f64(),
+        wall_s,
         series: collector.series,
+        summaries,
+        contour,
         axis_names,
         drive,
         servo_rate_hz: stage.servo_rate_hz,

@@ -22,15 +22,23 @@
 //! | [`stick_slip_frequency_rad_s`] | rate of stick→slip onsets × 2π |
 //! | [`contour_error`], [`circle_contour_error`] | XY path deviation |
 //! | [`resample_linear`] | linear resampling (servo rate → 48 kHz WAV) |
+//!
+//! Runs that do not keep their series use the streaming forms (`Streaming*`, memory
+//! bounded in the duration), each held to its slice function here by the tests.
 
 use resodrive_core::Real;
 use std::f64::consts::TAU;
 
 mod spectrum;
+mod streaming;
 
 pub use spectrum::{
     AUDIBLE_BAND_HZ, NOISE_FLOOR_DB, VELOCITY_REFERENCE_M_S, a_weighted_velocity_level_db,
     a_weighting_db, dominant_frequency_rad_s,
+};
+pub use streaming::{
+    StreamingReversalError, StreamingRipple, StreamingSlope, StreamingSpectrum, StreamingStickSlip,
+    WELCH_SEGMENT_SAMPLES,
 };
 
 /// The velocity averaging window of [`velocity_ripple`] [s]: 1 ms = 20 servo cycles at

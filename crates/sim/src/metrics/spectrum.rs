@@ -62,15 +62,25 @@ pub fn a_weighted_velocity_level_db(signal_m_s: &[Real], sample_rate_hz: Real) -
     let Some(spectrum) = Spectrum::of(signal_m_s, sample_rate_hz, 1) else {
         return NOISE_FLOOR_DB;
     };
+    level_db(a_weighted_mean_square(&spectrum, sample_rate_hz))
+}
+
+/// The A-weighted mean square [m²/s²] of the audible band of `spectrum` (the sum of
+/// [`a_weighted_velocity_level_db`]).
+pub(super) fn a_weighted_mean_square(spectrum: &Spectrum, sample_rate_hz: Real) -> Real {
     let high_hz = AUDIBLE_BAND_HZ.1.min(0.5 * sample_rate_hz);
-    let mean_square = spectrum
+    spectrum
         .bins_in(AUDIBLE_BAND_HZ.0, high_hz)
         .map(|k| {
             let gain = a_weighting_gain(spectrum.frequency_hz(k));
             spectrum.one_sided_power(k) * gain * gain
         })
         .sum::<Real>()
-        / spectrum.power_normalization;
+        / spectrum.power_normalization
+}
+
+/// The level [dB re 1 nm/s] of a mean square velocity [m²/s²], never below [`NOISE_FLOOR_DB`].
+pub(super) fn level_db(mean_square: Real) -> Real {
     let level = 10.0 * (mean_square / (VELOCITY_REFERENCE_M_S * VELOCITY_REFERENCE_M_S)).log10();
     if level.is_finite() && level > NOISE_FLOOR_DB {
         level
@@ -95,35 +105,40 @@ pub fn dominant_frequency_rad_s(
     band_hz: (Real, Real),
 ) -> Option<Real> {
     let spectrum = Spectrum::of(signal, sample_rate_hz, 2)?;
-    let half = spectrum.power.len() - 1;
-    let (peak, peak_power) = spectrum
-        .bins_in(band_hz.0, band_hz.1)
+    spectral_peak_rad_s(&spectrum.power, spectrum.bin_hz, band_hz)
+}
+
+/// The peak of [`dominant_frequency_rad_s`] in a one-sided power spectrum `power` (bins
+/// 0 ..= M/2, `bin_hz` [Hz] apart; any positive scale, e.g. a sum of periodograms).
+pub(super) fn spectral_peak_rad_s(
+    power: &[Real],
+    bin_hz: Real,
+    band_hz: (Real, Real),
+) -> Option<Real> {
+    let half = power.len().checked_sub(1)?;
+    let (peak, peak_power) = bins_in(half, bin_hz, band_hz.0, band_hz.1)
         .filter(|&k| k > 0 && k < half)
-        .map(|k| (k, spectrum.power[k]))
-        .filter(|&(k, p)| p > 0.0 && p >= spectrum.power[k - 1] && p >= spectrum.power[k + 1])
+        .map(|k| (k, power[k]))
+        .filter(|&(k, p)| p > 0.0 && p >= power[k - 1] && p >= power[k + 1])
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     // Parabola through the log power of the three bins around the peak.
     let log = |p: Real| p.max(peak_power * 1e-300).ln();
-    let (before, centre, after) = (
-        log(spectrum.power[peak - 1]),
-        log(peak_power),
-        log(spectrum.power[peak + 1]),
-    );
+    let (before, centre, after) = (log(power[peak - 1]), log(peak_power), log(power[peak + 1]));
     let curvature = before - 2.0 * centre + after;
     let offset = if curvature < 0.0 {
         (0.5 * (before - after) / curvature).clamp(-0.5, 0.5)
     } else {
         0.0
     };
-    Some(TAU * (peak as Real + offset) * spectrum.bin_hz)
+    Some(TAU * (peak as Real + offset) * bin_hz)
 }
 
 /// The one-sided power spectrum of a demeaned, Hann-windowed signal.
-struct Spectrum {
+pub(super) struct Spectrum {
     /// |X_k|² for k = 0 ..= M/2.
-    power: Vec<Real>,
+    pub(super) power: Vec<Real>,
     /// Bin spacing fs / M [Hz].
-    bin_hz: Real,
+    pub(super) bin_hz: Real,
     /// M Σ w_n²: divides a sum of one-sided powers into a mean square.
     power_normalization: Real,
 }
@@ -131,7 +146,7 @@ struct Spectrum {
 impl Spectrum {
     /// `None` for fewer than two samples, a bad rate or a silent (constant) signal. The
     /// FFT length is the power of two ≥ `pad_factor` × the signal length.
-    fn of(signal: &[Real], sample_rate_hz: Real, pad_factor: usize) -> Option<Spectrum> {
+    pub(super) fn of(signal: &[Real], sample_rate_hz: Real, pad_factor: usize) -> Option<Spectrum> {
         let n = signal.len();
         if n < 2 || !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
             return None;
@@ -177,15 +192,7 @@ impl Spectrum {
 
     /// Bins with frequency in [low, high] (within 0 ..= M/2).
     fn bins_in(&self, low_hz: Real, high_hz: Real) -> std::ops::Range<usize> {
-        let half = self.power.len() - 1;
-        let first = (low_hz / self.bin_hz).ceil().max(0.0);
-        let last = (high_hz / self.bin_hz).floor().min(half as Real);
-        // Also empty for NaN bounds (the comparison is false).
-        if first <= last {
-            first as usize..last as usize + 1
-        } else {
-            0..0
-        }
+        bins_in(self.power.len() - 1, self.bin_hz, low_hz, high_hz)
     }
 
     /// |X_k|² counted for both the positive and negative frequency (once at 0 and M/2).
@@ -195,6 +202,18 @@ impl Spectrum {
         } else {
             2.0 * self.power[k]
         }
+    }
+}
+
+/// Bins with frequency in [low, high] among 0 ..= `half`, `bin_hz` [Hz] apart.
+fn bins_in(half: usize, bin_hz: Real, low_hz: Real, high_hz: Real) -> std::ops::Range<usize> {
+    let first = (low_hz / bin_hz).ceil().max(0.0);
+    let last = (high_hz / bin_hz).floor().min(half as Real);
+    // Also empty for NaN bounds (the comparison is false).
+    if first <= last {
+        first as usize..last as usize + 1
+    } else {
+        0..0
     }
 }
 

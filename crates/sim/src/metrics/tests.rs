@@ -415,3 +415,143 @@ fn resample_linear_upsamples_20_to_48_khz() {
     assert!(resample_linear(&[], FS, 48_000.0).is_empty());
     assert_eq!(resample_linear(&[4.0], FS, 48_000.0), vec![4.0]);
 }
+
+/// A random walk with bursts of rest (so stick-slip onsets occur) and a 180 Hz tone.
+fn random_motion(seed: u64, samples: usize) -> (Vec<Real>, Vec<Real>) {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let mut position = rng.random_range(-1e-3..1e-3);
+    let mut positions = Vec::with_capacity(samples);
+    let mut velocities = Vec::with_capacity(samples);
+    for i in 0..samples {
+        let moving = (i / 97) % 3 != 0;
+        let v = if moving {
+            1e-4 * (1.0 + 0.3 * (TAU * 180.0 * i as Real / FS).sin())
+                + rng.random_range(-2e-5..2e-5)
+        } else {
+            0.0
+        };
+        position += v / FS;
+        positions.push(position);
+        velocities.push(v);
+    }
+    (positions, velocities)
+}
+
+fn relative(a: Real, b: Real) -> Real {
+    (a - b).abs() / a.abs().max(b.abs()).max(1e-300)
+}
+
+#[test]
+fn streaming_metrics_match_their_slice_references() {
+    for seed in 0..24u64 {
+        let samples = [3, 25, 400, 5000, 20_000][seed as usize % 5] + seed as usize;
+        let (positions, velocities) = random_motion(seed, samples);
+        let errors: Vec<Real> = velocities.iter().map(|v| v * 1e-3 - 2e-8).collect();
+        let settle = (seed as usize * 7) % (samples / 2 + 1);
+        let period = 1.0 / FS;
+        let tail = |x: &[Real]| x[settle..].to_vec();
+
+        let mut error = RunningErrorStats::default();
+        let mut slope = StreamingSlope::default();
+        let mut ripple = StreamingRipple::new(period, VELOCITY_RIPPLE_WINDOW_S);
+        let mut stick = StreamingStickSlip::new(1e-8);
+        let mut noise = StreamingSpectrum::new(FS);
+        for k in settle..samples {
+            error.push(errors[k]);
+            slope.push(positions[k]);
+            ripple.push(positions[k]);
+            stick.push(velocities[k]);
+            noise.push(velocities[k]);
+        }
+        let what = format!("seed {seed}, {samples} samples, settle {settle}");
+        // Bit-identical where the reference is a single pass in the same order.
+        assert_eq!(error.stats(), following_error(&errors, settle), "{what}");
+        assert_eq!(
+            stick.frequency_rad_s(FS),
+            stick_slip_frequency_rad_s(&tail(&velocities), FS, 1e-8),
+            "{what}"
+        );
+        assert_eq!(
+            noise.level_db(),
+            a_weighted_velocity_level_db(&tail(&velocities), FS),
+            "{what}"
+        );
+        assert_eq!(
+            noise.dominant_rad_s(DOMINANT_BAND_HZ),
+            dominant_frequency_rad_s(&tail(&velocities), FS, DOMINANT_BAND_HZ),
+            "{what}"
+        );
+        // Welford's one-pass update against two passes: equal to rounding.
+        let reference = mean_velocity(&positions, period, settle);
+        assert!(
+            relative(slope.slope(period), reference) < 1e-9,
+            "{what}: {} vs {reference}",
+            slope.slope(period)
+        );
+        let reference = velocity_ripple(&positions, period, settle, VELOCITY_RIPPLE_WINDOW_S);
+        assert!(
+            relative(ripple.ripple(), reference) < 1e-9,
+            "{what}: {} vs {reference}",
+            ripple.ripple()
+        );
+    }
+}
+
+#[test]
+fn streaming_reversal_error_matches_its_reference() {
+    for seed in 0..8u64 {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        let times: Vec<Real> = (0..3000).map(|i| i as Real / 1000.0).collect();
+        let errors: Vec<Real> = times
+            .iter()
+            .map(|_| rng.random_range(-1e-8..1e-8))
+            .collect();
+        let reversals: Vec<Real> = (0..5).map(|_| rng.random_range(-0.1..3.1)).collect();
+        let window = rng.random_range(0.0..0.2);
+        let mut streaming = StreamingReversalError::new(&reversals, window);
+        for (&t, &e) in times.iter().zip(&errors) {
+            streaming.push(t, e);
+        }
+        assert_eq!(
+            streaming.stats(),
+            reversal_error(&times, &errors, &reversals, window),
+            "seed {seed}"
+        );
+    }
+}
+
+#[test]
+fn welch_spectrum_of_a_long_signal_keeps_the_level_and_the_peak() {
+    // 10 s of a 1 kHz tone of 1 µm/s RMS plus a weaker 60 Hz one and white noise: far more
+    // than one segment, so the Welch average is used; the memory is one segment's.
+    let samples = 200_000;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let signal: Vec<Real> = (0..samples)
+        .map(|i| {
+            let t = i as Real / FS;
+            1e-6 * 2f64.sqrt() * (TAU * 1000.0 * t).sin()
+                + 3e-7 * (TAU * 60.0 * t).sin()
+                + rng.random_range(-1e-8..1e-8)
+        })
+        .collect();
+    let mut welch = StreamingSpectrum::new(FS);
+    signal.iter().for_each(|&v| welch.push(v));
+    let whole = a_weighted_velocity_level_db(&signal, FS);
+    assert!(
+        (welch.level_db() - whole).abs() < 0.05,
+        "Welch {} dB, whole signal {whole} dB",
+        welch.level_db()
+    );
+    assert!((welch.level_db() - db_re_1nm_s(1e-6)).abs() < 0.1);
+    // The band 5–200 Hz holds only the 60 Hz tone; found within a tenth of a bin.
+    let peak = welch.dominant_rad_s((5.0, 200.0)).expect("a peak") / TAU;
+    assert!(
+        (peak - 60.0).abs() < 0.1 * FS / (2 * WELCH_SEGMENT_SAMPLES) as Real,
+        "{peak} Hz"
+    );
+    // A short segment shows the Welch path on a small signal too; silent stays at the floor.
+    let mut short = StreamingSpectrum::with_segment(FS, 256);
+    (0..10_000).for_each(|_| short.push(0.0));
+    assert_eq!(short.level_db(), NOISE_FLOOR_DB);
+    assert_eq!(short.dominant_rad_s(DOMINANT_BAND_HZ), None);
+}
