@@ -598,15 +598,26 @@ impl DragSetup {
         ParamError::finite("pull_velocity_m_s", self.pull_velocity_m_s)?;
         ParamError::positive("duration_s", self.duration_s)?;
         ParamError::positive("output_rate_hz", self.output_rate_hz)?;
-        if self.duration_s * self.output_rate_hz > 1e9 {
+        let rows = self.duration_s * self.output_rate_hz;
+        if rows > MAX_DRAG_ROWS {
             return Err(ParamError::new(
                 "output_rate_hz",
-                "more than 1e9 rows: lower the rate or the duration",
+                format!(
+                    "{} Hz over {} s is {rows:e} rows, more than {MAX_DRAG_ROWS:e}: lower the rate or the duration",
+                    self.output_rate_hz, self.duration_s
+                ),
             ));
         }
         Ok(())
     }
 }
+
+/// Most rows a drag run may produce (duration × output rate): 1e7 rows are 480 MB held and
+/// about 1 GB of CSV text, the most a laboratory run should take.
+pub const MAX_DRAG_ROWS: Real = 1e7;
+
+/// Rows reserved up front at most (more grow as the run produces them).
+const RESERVED_DRAG_ROWS: u64 = 1 << 16;
 
 /// One row of a drag run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -682,7 +693,7 @@ pub fn spring_drag(law: &mut dyn FrictionLaw, setup: &DragSetup) -> Result<DragR
     let direction = if pull >= 0.0 { 1.0 } else { -1.0 };
     let speed = pull.abs();
     let (mut x, mut v) = (0.0, 0.0);
-    let mut rows = Vec::with_capacity(intervals as usize + 1);
+    let mut rows = Vec::with_capacity(intervals.min(RESERVED_DRAG_ROWS) as usize + 1);
     let mut centering = Centering::new();
     let mut onsets = Vec::new();
     let mut armed = true;

@@ -3,7 +3,7 @@
 use crate::{RecordError, RecordResult};
 use resodrive_core::{AxisFrame, MAX_TONES, Real, TraceSink};
 use serde::{Deserialize, Serialize};
-use std::io::{BufWriter, Write};
+use std::io::Write;
 
 /// How the CSV sink records.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -52,9 +52,12 @@ const TAIL_COLUMNS: [&str; 6] = [
 /// `normal_load_n`, `friction_n`, `guide_friction_n`, `vibrator_angle_rad`,
 /// `vibrator_tip_velocity_m_s`, prefixed `<axis>.` when there is more than one axis
 /// (`x.position_m`). Floats print shortest round-trip, so the bytes are deterministic.
-/// Buffered inside; a write error is kept, returned by [`CsvSink::finish`], and stops writing.
+/// Buffered inside, and the buffer goes to `W` in whole rows only ([`CSV_FLUSH_BYTES`] at a
+/// time; pass an unbuffered `File`), so a killed run leaves a file readable to its last full
+/// row. A write error is kept, returned by [`CsvSink::finish`], and stops writing.
 pub struct CsvSink<W: Write> {
-    out: BufWriter<W>,
+    out: W,
+    buf: Vec<u8>,
     axes: usize,
     every: u64,
     tone_columns: usize,
@@ -84,7 +87,7 @@ impl<W: Write> CsvSink<W> {
                 )));
             }
         }
-        let mut out = BufWriter::with_capacity(64 * 1024, writer);
+        let mut out = Vec::with_capacity(CSV_FLUSH_BYTES + 4096);
         out.write_all(b"t_s")?;
         for name in axis_names {
             let prefix = if axis_names.len() > 1 {
@@ -107,7 +110,8 @@ impl<W: Write> CsvSink<W> {
         }
         out.write_all(b"\n")?;
         Ok(Self {
-            out,
+            out: writer,
+            buf: out,
             axes: axis_names.len(),
             every: u64::from(config.every),
             tone_columns: config.tone_columns,
@@ -132,13 +136,22 @@ impl<W: Write> CsvSink<W> {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        self.out
-            .into_inner()
-            .map_err(|e| RecordError::Io(e.into_error()))
+        self.out.write_all(&self.buf)?;
+        self.out.flush()?;
+        Ok(self.out)
     }
 
     fn write_row(&mut self, t_s: Real, axes: &[AxisFrame]) -> std::io::Result<()> {
-        let out = &mut self.out;
+        self.format_row(t_s, axes)?;
+        if self.buf.len() >= CSV_FLUSH_BYTES {
+            self.out.write_all(&self.buf)?;
+            self.buf.clear();
+        }
+        Ok(())
+    }
+
+    fn format_row(&mut self, t_s: Real, axes: &[AxisFrame]) -> std::io::Result<()> {
+        let out = &mut self.buf;
         write_real(out, t_s)?;
         for frame in axes.iter().take(self.axes) {
             for value in [
@@ -191,6 +204,10 @@ impl<W: Write> CsvSink<W> {
         out.write_all(b"\n")
     }
 }
+
+/// Bytes of whole rows [`CsvSink`] collects before writing them out (64 KiB: about 200
+/// rows of one axis, 10 ms at 20 kHz).
+pub const CSV_FLUSH_BYTES: usize = 64 * 1024;
 
 /// Shortest round-trip decimal (the JSON formatter's: `2e-9`, `0.5`, `20.0`); an empty cell
 /// for a non-finite value.

@@ -3,7 +3,9 @@
 //! - [`McapSink`]: MCAP for Foxglove and the `mcap` readers (JSON + `jsonschema`, zstd
 //!   chunks, summary and index, `/tf` as `foxglove.FrameTransforms`).
 //! - [`CsvSink`]: the servo topic's fields, one row per servo cycle, for pandas.
-//! - [`WavSink`]: the vibrator noise signal as a 48 kHz 16-bit WAV.
+//! - [`WavSink`]: the vibrator noise signal as a 48 kHz 16-bit WAV ([`WavSpool`] and
+//!   [`write_wav_from_spool`]: the same bytes, streamed through a file).
+//! - [`recover_mcap`]: a valid MCAP of every complete chunk of a killed run's file.
 //!
 //! All implement [`resodrive_core::TraceSink`]. Combine them with the tuple and `Option`
 //! impls of `TraceSink` (in `resodrive-core`): `(Option<McapSink<_>>, Option<CsvSink<_>>,
@@ -18,21 +20,23 @@ mod csv;
 mod error;
 mod mcap_sink;
 mod messages;
+mod recover;
 pub mod schemas;
 mod wav;
 
 pub use background::{BackgroundSink, DEFAULT_BATCH_CYCLES};
 pub use chain::{AxisLink, FixedLink, JointKind, KinematicChain};
-pub use csv::{CsvConfig, CsvSink};
+pub use csv::{CSV_FLUSH_BYTES, CsvConfig, CsvSink};
 pub use error::{RecordError, RecordResult};
 pub use mcap_sink::{
-    METADATA_NAME, METRICS_TOPIC, McapConfig, McapSink, RunInfo, TF_TOPIC, servo_topic,
-    substep_topic,
+    FLUSH_EVERY_CYCLES, METADATA_NAME, METRICS_TOPIC, McapConfig, McapSink, RunInfo, TF_TOPIC,
+    servo_topic, substep_topic,
 };
 pub use messages::time_ns;
+pub use recover::{RecoverReport, recover_mcap};
 pub use wav::{
-    WAV_SAMPLE_RATE_HZ, WavConfig, WavGain, WavReport, WavSink, auto_gain, resample_linear,
-    write_wav_mono_16,
+    SpoolInfo, WAV_SAMPLE_RATE_HZ, WavConfig, WavGain, WavReport, WavSink, WavSpool, auto_gain,
+    resample_linear, write_wav_from_spool, write_wav_mono_16,
 };
 
 /// The `mcap` crate this one writes with (0.26), for readers and tests.

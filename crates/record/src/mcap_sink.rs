@@ -66,7 +66,16 @@ pub struct McapConfig {
     pub compression_threads: u32,
     /// Target uncompressed chunk size [bytes] (default 1 MiB).
     pub chunk_size_bytes: u64,
+    /// Close the open chunk and flush the stream every this many servo cycles (default
+    /// [`FLUSH_EVERY_CYCLES`]: 0.5 s at 20 kHz), so a killed run leaves every chunk but the
+    /// last half second on disk for `resodrive recover`; 0 flushes only when a chunk fills.
+    /// Counted in cycles, not wall time, so the bytes stay the same run to run.
+    pub flush_every_cycles: u64,
 }
+
+/// Default of [`McapConfig::flush_every_cycles`]: 10 000 servo cycles (0.5 s at 20 kHz;
+/// about 1.2 MB of messages per axis, near the 1 MiB chunk size, so chunks stay full).
+pub const FLUSH_EVERY_CYCLES: u64 = 10_000;
 
 impl Default for McapConfig {
     fn default() -> Self {
@@ -76,6 +85,7 @@ impl Default for McapConfig {
             zstd_level: 1,
             compression_threads: 0,
             chunk_size_bytes: WriteOptions::DEFAULT_CHUNK_SIZE,
+            flush_every_cycles: FLUSH_EVERY_CYCLES,
         }
     }
 }
@@ -148,6 +158,7 @@ pub struct McapSink<W: Write + Seek> {
     frames: ChainFrames,
     metrics_channel: u16,
     cycles: u64,
+    flush_every: u64,
     last_log_time_ns: u64,
     error: Option<RecordError>,
 }
@@ -248,6 +259,7 @@ impl<W: Write + Seek> McapSink<W> {
             },
             metrics_channel,
             cycles: 0,
+            flush_every: config.flush_every_cycles,
             last_log_time_ns: 0,
             error: None,
         })
@@ -372,6 +384,13 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
             );
         }
         self.cycles += 1;
+        if self.flush_every > 0
+            && self.cycles.is_multiple_of(self.flush_every)
+            && let Some(w) = &mut self.writer
+            && let Err(e) = w.flush()
+        {
+            self.error = Some(e.into());
+        }
     }
 
     fn wants_substeps(&self) -> bool {

@@ -309,9 +309,14 @@ pub fn run(args: Args) -> Result<(), Error> {
     let dir = stages_dir(&args.stages);
     let single = dir.join("piline-single-axis.toml");
     let xy = dir.join("u781-xy.toml");
+    // The first failed write to standard output, returned at the end (printing stops there).
+    let failed: std::cell::RefCell<Option<Error>> = std::cell::RefCell::new(None);
     let say = |line: String| {
-        if !args.json {
-            println!("{line}");
+        if !args.json
+            && failed.borrow().is_none()
+            && let Err(e) = crate::outln!("{line}")
+        {
+            *failed.borrow_mut() = Some(e);
         }
     };
     say(format!(
@@ -391,6 +396,9 @@ pub fn run(args: Args) -> Result<(), Error> {
         dispatch_overhead,
         parallel_speedup,
     };
+    if let Some(e) = failed.take() {
+        return Err(e);
+    }
     if args.json {
         super::common::print_json(&report)?;
     }

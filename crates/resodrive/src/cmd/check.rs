@@ -16,11 +16,11 @@ pub struct Args {
 /// Runs `resodrive check`.
 pub fn run(args: Args) -> Result<(), Error> {
     let stage = load(&args.stage, &args.sets, None)?;
-    println!(
+    crate::outln!(
         "{}: ok ({}, {} axes)",
         stage.file,
         stage.config.name,
         stage.config.axes.len()
-    );
+    )?;
     Ok(())
 }

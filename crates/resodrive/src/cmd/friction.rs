@@ -6,11 +6,12 @@
 //! computation is `resodrive::friction::lab`; this module reads the inputs, checks the
 //! flags and writes CSV / JSON.
 
+use super::common::write_stdout;
+use super::records::Staged;
 use resodrive::core::{Error, ParamError, Real};
 use resodrive::friction::FrictionLaw;
 use resodrive::friction::lab::{self, DragSetup, TracePoint};
 use resodrive::friction::load::{law_from_toml, trace_from_csv};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 const AFTER_HELP: &str = "\
@@ -42,6 +43,9 @@ pub struct Common {
     /// Print a JSON summary on standard output.
     #[arg(long)]
     pub json: bool,
+    /// Replace an existing --csv file (a regular file only).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// The laboratory's modes.
@@ -259,7 +263,12 @@ fn positive(key: &str, value: Real) -> Result<(), Error> {
 
 fn check_common(common: &Common) -> Result<(), Error> {
     ParamError::non_negative("normal_load_n", common.normal_load_n)
-        .map_err(|e| flag_error(e.into()))
+        .map_err(|e| flag_error(e.into()))?;
+    // The output's rules are `run`'s, checked before anything runs (exit 2).
+    if let Some(path) = &common.csv {
+        Staged::check(path, "--csv", common.force)?;
+    }
+    Ok(())
 }
 
 fn range(values: impl Iterator<Item = Real>) -> (Real, Real) {
@@ -287,10 +296,11 @@ fn csv_text(header: &str, rows: impl Iterator<Item = Vec<Real>>) -> String {
 /// Writes the CSV (to `--csv`, else to stdout unless `--json`) and the JSON summary.
 fn emit(common: &Common, csv: &str, summary: serde_json::Value) -> Result<(), Error> {
     match &common.csv {
-        Some(path) => std::fs::write(path, csv).map_err(|source| Error::Io {
-            path: path.display().to_string(),
-            source,
-        })?,
+        Some(path) => {
+            // A unique temporary beside the file, published without replacing one that
+            // appeared meanwhile (unless --force), removed on a write error.
+            Staged::check(path, "--csv", common.force)?.write_all(csv.as_bytes())?;
+        }
         None if !common.json => write_stdout(csv)?,
         None => {}
     }
@@ -298,17 +308,4 @@ fn emit(common: &Common, csv: &str, summary: serde_json::Value) -> Result<(), Er
         write_stdout(&format!("{summary}\n"))?;
     }
     Ok(())
-}
-
-fn write_stdout(text: &str) -> Result<(), Error> {
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        Ok(()) => Ok(()),
-        // A closed pipe (`| head`) is not a failure of the run.
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        Err(source) => Err(Error::Io {
-            path: "standard output".into(),
-            source,
-        }),
-    }
 }

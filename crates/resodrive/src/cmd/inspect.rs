@@ -77,10 +77,13 @@ pub fn run(args: Args) -> Result<(), Error> {
             "axes": axes,
         }));
     }
-    println!(
+    crate::outln!(
         "{} ({}): servo {} Hz, {} substeps",
-        config.name, stage.file, config.servo_rate_hz, config.substeps
-    );
-    print!("{text}");
+        config.name,
+        stage.file,
+        config.servo_rate_hz,
+        config.substeps
+    )?;
+    super::common::write_stdout(&text)?;
     Ok(())
 }

@@ -7,6 +7,7 @@ pub mod friction;
 pub mod inspect;
 pub mod plugins;
 pub mod records;
+pub mod recover;
 pub mod reproduce;
 pub mod run;
 
@@ -37,6 +38,8 @@ enum Command {
     Reproduce(reproduce::Args),
     /// Servo-step throughput per friction law, drive and stage; real-time factors.
     Bench(bench::Args),
+    /// Rewrite a killed run's MCAP (`F.partial`) into a valid file of its complete chunks.
+    Recover(recover::Args),
 }
 
 /// Runs the chosen subcommand.
@@ -49,5 +52,6 @@ pub fn dispatch(cli: Cli) -> Result<(), Error> {
         Command::Friction(args) => friction::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Recover(args) => recover::run(args),
     }
 }

@@ -72,7 +72,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         ("controllers", &reg.controllers),
         ("motor models", &reg.motor_models),
     ] {
-        println!("{what:<14} {}", list.join(", "));
+        crate::outln!("{what:<14} {}", list.join(", "))?;
     }
     Ok(())
 }

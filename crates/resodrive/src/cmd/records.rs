@@ -1,31 +1,93 @@
-//! Output files of a run (`--mcap`, `--csv`, `--wav`): checked before any simulation runs,
-//! written to a `.partial` file beside the target and renamed into place when closed, so
-//! nothing existing is overwritten silently and nothing is left half-written under its name.
+//! Output files of a run (`--mcap`, `--csv`, `--wav`) and of other commands: checked before
+//! anything runs, written to a temporary of a unique name beside the target
+//! (`run.mcap.Xy12Ab.partial`) and published when closed without replacing a file that
+//! appeared meanwhile, so nothing existing is overwritten silently, two runs on one path do
+//! not share a temporary, and nothing is left half-written under its name.
 
 use resodrive::core::{AxisFrame, Error, Real, SubstepFrame, TraceSink};
 use resodrive::record::{
     AxisLink, BackgroundSink, CsvConfig, CsvSink, FixedLink, JointKind, KinematicChain, McapConfig,
-    McapSink, RunInfo, WavConfig, WavSink,
+    McapSink, RunInfo, WavConfig, WavSpool, write_wav_from_spool,
 };
 use resodrive::sim::stage::{AxisKind, LoadedStage};
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use tempfile::TempPath;
 
-/// An output file being written: its final path and the temporary it is written to.
+/// An output file: its final path, checked, and the temporary it is written to.
 #[derive(Debug)]
 pub struct Staged {
     /// Where the file ends up.
     pub path: PathBuf,
-    partial: PathBuf,
+    parent: PathBuf,
     /// `path` with its directory canonicalized: two outputs with equal `resolved` are one file.
     resolved: PathBuf,
     flag: &'static str,
+    force: bool,
+    temp: Option<TempPath>,
+}
+
+/// Whether what is at an output path may be replaced: nothing, or (with `force`) a regular
+/// file. A directory, a symlink (whatever it names: replacing `/dev/stdout`'s link would
+/// break the system) and a device, FIFO or socket are refused even with `force`.
+fn refuse_unless_replaceable(path: &Path, flag: &str, force: bool) -> Result<(), Error> {
+    let Ok(link) = std::fs::symlink_metadata(path) else {
+        return Ok(());
+    };
+    // What a symlink names (nothing when dangling).
+    let target = std::fs::metadata(path).ok();
+    let refuse = |what: String| {
+        Err(Error::Input(format!(
+            "{flag} {}: is {what}; --force replaces only regular files",
+            path.display()
+        )))
+    };
+    if target.as_ref().is_some_and(|m| m.is_dir()) {
+        return refuse("a directory".into());
+    }
+    if link.file_type().is_symlink() {
+        return refuse(match &target {
+            Some(m) => format!("a symlink to a {}", kind_of(&m.file_type())),
+            None => "a dangling symlink".into(),
+        });
+    }
+    if !link.is_file() {
+        return refuse(format!("a {}", kind_of(&link.file_type())));
+    }
+    if !force {
+        return Err(Error::Input(format!(
+            "{flag} {}: file exists; pass --force to overwrite it",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
+/// "FIFO", "character device", ... for a message.
+fn kind_of(t: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if t.is_fifo() {
+        "FIFO"
+    } else if t.is_char_device() {
+        "character device"
+    } else if t.is_block_device() {
+        "block device"
+    } else if t.is_socket() {
+        "socket"
+    } else if t.is_dir() {
+        "directory"
+    } else if t.is_file() {
+        "regular file"
+    } else {
+        "special file"
+    }
 }
 
 impl Staged {
-    /// Checks `path` (parent directory exists; existing file only with `force`) and names
-    /// the temporary. Bad paths are bad input (exit 2).
+    /// Checks `path`: its directory exists; an existing file only with `force`, and then
+    /// only a regular one (never a directory, symlink, device, FIFO or socket).
+    /// Bad paths are bad input (exit 2).
     pub fn check(path: &Path, flag: &'static str, force: bool) -> Result<Self, Error> {
         let parent = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -38,18 +100,13 @@ impl Staged {
                 parent.display()
             )));
         }
-        if path.is_dir() {
+        if path.file_name().is_none() {
             return Err(Error::Input(format!(
-                "{flag} {}: is a directory",
+                "{flag} {}: names a directory, not a file",
                 path.display()
             )));
         }
-        if path.exists() && !force {
-            return Err(Error::Input(format!(
-                "{flag} {}: file exists; pass --force to overwrite it",
-                path.display()
-            )));
-        }
+        refuse_unless_replaceable(path, flag, force)?;
         let file_name = path
             .file_name()
             .map(|n| n.to_os_string())
@@ -58,18 +115,18 @@ impl Staged {
             .canonicalize()
             .unwrap_or_else(|_| parent.clone())
             .join(&file_name);
-        let mut name = file_name;
-        name.push(".partial");
         Ok(Self {
             path: path.to_path_buf(),
-            partial: parent.join(name),
+            parent,
             resolved,
             flag,
+            force,
+            temp: None,
         })
     }
 
-    /// Bad input if two outputs name the same file (they would share the `.partial`).
-    fn distinct(outputs: &[Option<&Self>]) -> Result<(), Error> {
+    /// Bad input if two outputs name the same file.
+    pub fn distinct(outputs: &[Option<&Self>]) -> Result<(), Error> {
         let outputs: Vec<&Self> = outputs.iter().flatten().copied().collect();
         for (i, a) in outputs.iter().enumerate() {
             if let Some(b) = outputs[i + 1..].iter().find(|b| b.resolved == a.resolved) {
@@ -85,21 +142,84 @@ impl Staged {
         Ok(())
     }
 
-    fn create(&self) -> Result<BufWriter<File>, Error> {
-        File::create(&self.partial)
-            .map(|f| BufWriter::with_capacity(1 << 20, f))
-            .map_err(|e| Error::Io {
-                path: self.partial.display().to_string(),
-                source: e,
-            })
+    /// A new temporary beside the target, `<name>.<6 random characters>.partial`.
+    fn new_temp(&self) -> Result<(File, TempPath), Error> {
+        use std::os::unix::fs::PermissionsExt;
+        let prefix = format!(
+            "{}.",
+            self.path
+                .file_name()
+                .map(|n| n.to_string_lossy())
+                .unwrap_or_default()
+        );
+        tempfile::Builder::new()
+            .prefix(&prefix)
+            .suffix(".partial")
+            .rand_bytes(6)
+            // What `File::create` gives (0666 less the umask), not tempfile's private 0600.
+            .permissions(std::fs::Permissions::from_mode(0o666))
+            .tempfile_in(&self.parent)
+            .map(|t| t.into_parts())
+            .map_err(|e| self.io_error(e))
     }
 
-    /// Moves the finished temporary into place.
-    pub fn commit(&self) -> Result<(), Error> {
-        std::fs::rename(&self.partial, &self.path).map_err(|e| Error::Io {
-            path: self.path.display().to_string(),
-            source: e,
-        })
+    /// Creates the temporary and opens it for writing.
+    pub fn create(&mut self) -> Result<File, Error> {
+        let (file, path) = self.new_temp()?;
+        self.temp = Some(path);
+        Ok(file)
+    }
+
+    /// A write error on this output: names the flag and the file (exit 1). The temporary is
+    /// removed when the `Staged` is dropped.
+    pub fn io_error(&self, e: impl std::fmt::Display) -> Error {
+        Error::Run(format!("{} {}: {e}", self.flag, self.path.display()))
+    }
+
+    /// Publishes the finished temporary under its name: without `--force` only if nothing
+    /// has appeared there meanwhile (link + unlink, `persist_noclobber`; otherwise the
+    /// output is kept under its temporary name and the run fails), with `--force` replacing
+    /// a regular file only.
+    pub fn commit(mut self) -> Result<PathBuf, Error> {
+        let temp = self
+            .temp
+            .take()
+            .ok_or_else(|| self.io_error("nothing was written"))?;
+        if self.force {
+            if let Err(e) = refuse_unless_replaceable(&self.path, self.flag, true) {
+                let kept = temp.keep().ok();
+                return Err(Error::Run(format!(
+                    "{e}; the output is kept as {}",
+                    kept.map_or("(lost)".into(), |p| p.display().to_string())
+                )));
+            }
+            temp.persist(&self.path)
+                .map_err(|e| self.io_error(e.error))?;
+        } else if let Err(e) = temp.persist_noclobber(&self.path) {
+            let appeared = e.error.kind() == std::io::ErrorKind::AlreadyExists;
+            let kept = e.path.keep().ok();
+            let kept = kept.map_or("(lost)".into(), |p| p.display().to_string());
+            return Err(if appeared {
+                Error::Run(format!(
+                    "{} {}: a file appeared there while this ran; not replaced (--force would); the output is kept as {kept}",
+                    self.flag,
+                    self.path.display()
+                ))
+            } else {
+                self.io_error(format!("{}; the output is kept as {kept}", e.error))
+            });
+        }
+        Ok(self.path.clone())
+    }
+
+    /// Writes `text` to the file the way every output is written (for whole-text outputs
+    /// such as the friction laboratory's CSV).
+    pub fn write_all(mut self, text: &[u8]) -> Result<PathBuf, Error> {
+        let mut file = self.create()?;
+        file.write_all(text)
+            .and_then(|()| file.sync_data())
+            .map_err(|e| self.io_error(e))?;
+        self.commit()
     }
 }
 
@@ -155,8 +275,8 @@ pub struct Sinks {
 /// The output files: each optional, combined without boxing.
 struct Outputs {
     mcap: Option<(McapSink<BufWriter<File>>, Staged)>,
-    csv: Option<(CsvSink<BufWriter<File>>, Staged)>,
-    wav: Option<(WavSink, Staged)>,
+    csv: Option<(CsvSink<File>, Staged)>,
+    wav: Option<(WavSpool<BufWriter<File>>, WavConfig, Staged)>,
 }
 
 /// What the user asked to record.
@@ -174,13 +294,9 @@ pub struct Requests<'a> {
 }
 
 impl Sinks {
-    /// Checks every path first (exit 2 before any file is created), then opens the sinks.
-    pub fn open(
-        req: &Requests<'_>,
-        stage: &LoadedStage,
-        seed: u64,
-        expected_cycles: usize,
-    ) -> Result<Self, Error> {
+    /// Checks every path first (exit 2 before any file is created), then opens the sinks
+    /// on their temporaries.
+    pub fn open(req: &Requests<'_>, stage: &LoadedStage, seed: u64) -> Result<Self, Error> {
         let mcap = req
             .mcap
             .map(|p| Staged::check(p, "--mcap", req.force))
@@ -195,9 +311,8 @@ impl Sinks {
             .transpose()?;
         Staged::distinct(&[mcap.as_ref(), csv.as_ref(), wav.as_ref()])?;
         let names: Vec<&str> = stage.config.axes.iter().map(|a| a.name.as_str()).collect();
-        let rec = |e: resodrive::record::RecordError| Error::Run(e.to_string());
         let mcap = match mcap {
-            Some(staged) => {
+            Some(mut staged) => {
                 let info = RunInfo {
                     stage_toml: stage.source.clone(),
                     command_line: command_line(),
@@ -208,35 +323,38 @@ impl Sinks {
                     substep_every: req.substep_every,
                     ..McapConfig::default()
                 };
-                Some((
-                    McapSink::new(staged.create()?, &info, &chain(stage), &config).map_err(rec)?,
-                    staged,
-                ))
+                let file = BufWriter::with_capacity(1 << 20, staged.create()?);
+                let sink = McapSink::new(file, &info, &chain(stage), &config)
+                    .map_err(|e| staged.io_error(e))?;
+                Some((sink, staged))
             }
             None => None,
         };
         let csv = match csv {
-            Some(staged) => Some((
-                CsvSink::new(staged.create()?, &names, &CsvConfig::default()).map_err(rec)?,
-                staged,
-            )),
+            Some(mut staged) => {
+                let sink = CsvSink::new(staged.create()?, &names, &CsvConfig::default())
+                    .map_err(|e| staged.io_error(e))?;
+                Some((sink, staged))
+            }
             None => None,
         };
         let wav = match wav {
-            Some(staged) => {
+            Some(mut staged) => {
                 let config = WavConfig {
                     servo_rate_hz: stage.config.servo_rate_hz,
                     gain: Default::default(),
                     axis: None,
-                    expected_cycles,
+                    expected_cycles: 0,
                 };
-                Some((WavSink::new(&config).map_err(rec)?, staged))
+                let file = BufWriter::with_capacity(64 * 1024, staged.create()?);
+                let spool = WavSpool::new(file, &config).map_err(|e| staged.io_error(e))?;
+                Some((spool, config, staged))
             }
             None => None,
         };
         let outputs = Outputs { mcap, csv, wav };
         let writer = if outputs.mcap.is_some() || outputs.csv.is_some() || outputs.wav.is_some() {
-            Some(BackgroundSink::new(outputs).map_err(rec)?)
+            Some(BackgroundSink::new(outputs).map_err(|e| Error::Run(e.to_string()))?)
         } else {
             None
         };
@@ -274,33 +392,41 @@ impl TraceSink for Sinks {
 
 impl Outputs {
     fn close(self, metrics: &serde_json::Value) -> Result<Vec<String>, Error> {
-        let rec = |e: resodrive::record::RecordError| Error::Run(e.to_string());
         let mut lines = Vec::new();
         if let Some((sink, staged)) = self.mcap {
             let cycles = sink.cycles();
-            let w = sink.finish(&without_wall_clock(metrics)).map_err(rec)?;
-            w.into_inner().map_err(|e| Error::Run(e.to_string()))?;
-            staged.commit()?;
-            lines.push(format!(
-                "mcap: {} ({cycles} servo cycles)",
-                staged.path.display()
-            ));
+            let w = sink
+                .finish(&without_wall_clock(metrics))
+                .map_err(|e| staged.io_error(e))?;
+            let file = w.into_inner().map_err(|e| staged.io_error(e.error()))?;
+            file.sync_data().map_err(|e| staged.io_error(e))?;
+            let path = staged.commit()?;
+            lines.push(format!("mcap: {} ({cycles} servo cycles)", path.display()));
         }
         if let Some((sink, staged)) = self.csv {
             let rows = sink.rows();
-            let w = sink.finish().map_err(rec)?;
-            w.into_inner().map_err(|e| Error::Run(e.to_string()))?;
-            staged.commit()?;
-            lines.push(format!("csv: {} ({rows} rows)", staged.path.display()));
+            let file = sink.finish().map_err(|e| staged.io_error(e))?;
+            file.sync_data().map_err(|e| staged.io_error(e))?;
+            let path = staged.commit()?;
+            lines.push(format!("csv: {} ({rows} rows)", path.display()));
         }
-        if let Some((sink, staged)) = self.wav {
-            let mut w = staged.create()?;
-            let report = sink.finish(&mut w).map_err(rec)?;
-            w.into_inner().map_err(|e| Error::Run(e.to_string()))?;
-            staged.commit()?;
+        if let Some((spool, config, mut staged)) = self.wav {
+            let (w, info) = spool.finish().map_err(|e| staged.io_error(e))?;
+            let spool_file = w.into_inner().map_err(|e| staged.io_error(e.error()))?;
+            // The 16-bit file goes to a second temporary; the spool is removed once it is
+            // published (or when `staged` drops on an error).
+            let spool_path = staged.temp.take();
+            let out = staged.create()?;
+            let mut out = BufWriter::with_capacity(64 * 1024, out);
+            let report = write_wav_from_spool(&spool_file, &info, &config, &mut out)
+                .map_err(|e| staged.io_error(e))?;
+            let out = out.into_inner().map_err(|e| staged.io_error(e.error()))?;
+            out.sync_data().map_err(|e| staged.io_error(e))?;
+            let path = staged.commit()?;
+            drop(spool_path);
             lines.push(format!(
                 "wav: {} ({:.2} s at 48 kHz, gain {:.4e} full scale per m/s)",
-                staged.path.display(),
+                path.display(),
                 report.duration_s,
                 report.gain_full_scale_per_m_s
             ));
@@ -318,7 +444,7 @@ impl TraceSink for Outputs {
         if let Some((s, _)) = &mut self.csv {
             s.servo(cycle, t_s, axes);
         }
-        if let Some((s, _)) = &mut self.wav {
+        if let Some((s, _, _)) = &mut self.wav {
             s.servo(cycle, t_s, axes);
         }
     }
@@ -332,10 +458,15 @@ impl TraceSink for Outputs {
     }
 }
 
-/// Keys of the run summary that depend on the wall clock (`wall_s`, `servo_steps_per_s`,
-/// `realtime_factor`): left out of the MCAP metrics so that the same inputs and seed give
-/// the same bytes (issue 6). `run --json` still prints them.
-pub const WALL_CLOCK_KEYS: [&str; 3] = ["wall_s", "servo_steps_per_s", "realtime_factor"];
+/// Keys of the run summary that depend on the wall clock or the machine (`wall_s`,
+/// `servo_steps_per_s`, `realtime_factor`, `peak_rss_mb`): left out of the MCAP metrics so
+/// that the same inputs and seed give the same bytes. `run --json` still prints them.
+pub const WALL_CLOCK_KEYS: [&str; 4] = [
+    "wall_s",
+    "servo_steps_per_s",
+    "realtime_factor",
+    "peak_rss_mb",
+];
 
 /// `metrics` without the [`WALL_CLOCK_KEYS`] at its top level.
 pub fn without_wall_clock(metrics: &serde_json::Value) -> serde_json::Value {

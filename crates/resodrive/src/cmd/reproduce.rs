@@ -179,21 +179,21 @@ pub fn run(args: Args) -> Result<(), Error> {
     } else {
         let r = &outcome.results;
         let met = r.targets.iter().filter(|t| t.pass).count();
-        println!(
+        crate::outln!(
             "{}: {} runs in {:.1} s; {met} of {} targets met; report in {}",
             r.meta.stage,
             r.meta.runs,
             r.meta.wall_s,
             r.targets.len(),
             report_path.display()
-        );
+        )?;
         for t in &r.targets {
-            println!(
+            crate::outln!(
                 "  {:7} {}: {}",
                 if t.pass { "meets" } else { "MISSES" },
                 t.id,
                 t.simulation
-            );
+            )?;
         }
     }
     if outcome.results.meta.interrupted {

@@ -1,24 +1,62 @@
 //! `resodrive run STAGE [trajectory flags] ...`: one experiment, summarized.
 
-use super::common::{Progress, load, print_json};
+use super::common::{Progress, load, peak_rss_mb, print_json};
 use super::records::{Requests, Sinks};
+use crate::outln;
 use resodrive::core::{Error, Real};
-use resodrive::sim::experiment::{self, RunSpec};
+use resodrive::sim::experiment::{self, ContourRequest, RunOptions, RunSpec};
 use resodrive::sim::stage::StageConfig;
 use resodrive::sim::trajectory::Trajectory;
 use std::path::PathBuf;
-use std::sync::OnceLock;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
 
-/// A flag set by SIGINT (Ctrl-C): the run stops at the next servo boundary.
-fn interrupt_flag() -> &'static AtomicBool {
-    static FLAG: OnceLock<&'static AtomicBool> = OnceLock::new();
-    FLAG.get_or_init(|| {
-        let flag: &'static AtomicBool = Box::leak(Box::new(AtomicBool::new(false)));
-        // If a handler is already installed (tests), runs simply cannot be interrupted.
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
-        flag
+/// The signals that stop a run at the next servo boundary with its files closed: SIGINT
+/// (Ctrl-C), SIGTERM (`timeout`, CI cancellation, container stops), SIGHUP (a closed
+/// terminal). The exit status is 128 + the signal's number: 130, 143, 129.
+pub const STOP_SIGNALS: [(i32, &str); 3] = [
+    (signal_hook::consts::SIGINT, "SIGINT"),
+    (signal_hook::consts::SIGTERM, "SIGTERM"),
+    (signal_hook::consts::SIGHUP, "SIGHUP"),
+];
+
+/// The stop flag and the number of the last stop signal received (0: none).
+struct StopSignals {
+    stop: Arc<AtomicBool>,
+    which: Arc<AtomicUsize>,
+}
+
+fn stop_signals() -> &'static StopSignals {
+    static SIGNALS: OnceLock<StopSignals> = OnceLock::new();
+    SIGNALS.get_or_init(|| {
+        let signals = StopSignals {
+            stop: Arc::new(AtomicBool::new(false)),
+            which: Arc::new(AtomicUsize::new(0)),
+        };
+        for (signal, _) in STOP_SIGNALS {
+            // The number first, so that whoever sees the flag also sees which signal set it.
+            // A signal that cannot be hooked keeps its default (the process ends).
+            let _ = signal_hook::flag::register_usize(
+                signal,
+                Arc::clone(&signals.which),
+                signal as usize,
+            );
+            let _ = signal_hook::flag::register(signal, Arc::clone(&signals.stop));
+        }
+        signals
     })
+}
+
+/// A flag set by SIGINT, SIGTERM or SIGHUP: the run stops at the next servo boundary.
+fn interrupt_flag() -> &'static AtomicBool {
+    &stop_signals().stop
+}
+
+/// The stop signal received (number and name), if any.
+pub fn received_signal() -> Option<(i32, &'static str)> {
+    let signals = stop_signals();
+    let which = signals.which.load(Ordering::Relaxed) as i32;
+    STOP_SIGNALS.iter().copied().find(|&(n, _)| n == which)
 }
 
 /// Trajectory kinds of `--trajectory`.
@@ -214,22 +252,71 @@ pub fn trajectories(
                 .file
                 .as_ref()
                 .ok_or_else(|| bad("--trajectory csv needs --file F"))?;
-            out[moving] = Trajectory::from_csv_file(file)?;
+            // A file that cannot be read is bad input, like one that does not parse.
+            out[moving] = Trajectory::from_csv_file(file).map_err(|e| match e {
+                Error::Io { path, source } => bad(format!("--file {path}: {source}")),
+                other => other,
+            })?;
         }
     }
+    let given = t.settle_s.is_some();
     let settle = t.settle_s.unwrap_or(settle);
     if !(settle.is_finite() && settle >= 0.0 && settle < t.duration_s) {
-        return Err(bad(format!(
-            "--settle-s: must be within [0, duration), got {settle}"
-        )));
+        return Err(bad(if given {
+            format!(
+                "--settle-s: must be within [0, --duration-s {}), got {settle}",
+                t.duration_s
+            )
+        } else {
+            format!(
+                "the default settle time, {settle} s (20 ms after the acceleration phase), is not shorter than --duration-s {}: lengthen the run or give --settle-s",
+                t.duration_s
+            )
+        }));
     }
     Ok((out, settle))
+}
+
+/// Compressed MCAP bytes of one substep message, roughly (JSON of ~15 fields, zstd): what
+/// the `--substep-every` warning multiplies by.
+const SUBSTEP_MESSAGE_BYTES: Real = 100.0;
+
+/// The longest WAV: 16-bit samples at 48 kHz within RIFF's 4 GiB [s] (12.4 h).
+const MAX_WAV_S: Real = (u32::MAX as Real - 1024.0) / 2.0 / 48_000.0;
+
+/// Checks the recording flags against each other and the run (bad input, exit 2).
+fn check_recording(args: &Args, stage: &StageConfig) -> Result<(), Error> {
+    if args.substep_every > 0 && args.mcap.is_none() {
+        return Err(bad(format!(
+            "--substep-every {}: substeps are recorded only in the MCAP; add --mcap F",
+            args.substep_every
+        )));
+    }
+    if args.substep_every > 0 {
+        let per_axis_s =
+            stage.servo_rate_hz * Real::from(stage.substeps) / Real::from(args.substep_every);
+        let messages_s = per_axis_s * stage.axes.len() as Real;
+        if args.substep_every == 1 {
+            eprintln!(
+                "warning: --substep-every 1 records every substep: {messages_s:.0} messages per simulated second, about {:.0} MB of MCAP per simulated second",
+                messages_s * SUBSTEP_MESSAGE_BYTES / 1e6
+            );
+        }
+    }
+    if args.wav.is_some() && args.traj.duration_s > MAX_WAV_S {
+        return Err(bad(format!(
+            "--wav with --duration-s {}: a 16-bit 48 kHz WAV holds at most {MAX_WAV_S:.0} s (4 GiB)",
+            args.traj.duration_s
+        )));
+    }
+    Ok(())
 }
 
 /// Runs `resodrive run`.
 pub fn run(args: Args) -> Result<(), Error> {
     let stage = load(&args.stage, &args.sets, args.drive.as_deref())?;
     let (trajectories, settle_s) = trajectories(&stage.config, &args.traj)?;
+    check_recording(&args, &stage.config)?;
     let spec = RunSpec {
         trajectories,
         duration_s: args.traj.duration_s,
@@ -244,59 +331,56 @@ pub fn run(args: Args) -> Result<(), Error> {
         substep_every: args.substep_every,
         force: args.force,
     };
-    // The handler first: a Ctrl-C while the files open must not kill the process.
+    // The handlers first: a signal while the files open must not kill the process.
     let stop = interrupt_flag();
-    let mut sinks = Sinks::open(&requests, &stage, args.seed, total as usize)?;
+    let mut sinks = Sinks::open(&requests, &stage, args.seed)?;
+    let options = RunOptions {
+        keep_series: false,
+        contour: (args.traj.trajectory == Kind::Circle).then_some(ContourRequest::Circle {
+            x: 0,
+            y: 1,
+            centre_m: CIRCLE_CENTRE_M,
+            radius_m: args.traj.radius_mm * 1e-3,
+        }),
+    };
     let bar = Progress::new(total, "servo cycles");
-    let outcome = experiment::run(
+    let outcome = experiment::run_with(
         &stage.config,
         &spec,
+        &options,
         &mut sinks,
         &mut |d, _| bar.set(d),
         stop,
     );
     bar.finish();
     let mut summary = outcome.summary(&stage.config.name);
-    if args.traj.trajectory == Kind::Circle {
-        summary.contour_error_nm = Some(outcome.contour_error_nm(
-            0,
-            1,
-            Some((CIRCLE_CENTRE_M, args.traj.radius_mm * 1e-3)),
-        ));
-    }
     let metrics = serde_json::to_value(&summary).map_err(|e| Error::Run(e.to_string()))?;
     let files = sinks.close(&metrics)?;
+    let closed = if files.is_empty() {
+        "none".to_string()
+    } else {
+        files.join("; ")
+    };
     if let Some(failure) = &outcome.failure {
-        eprintln!(
-            "files closed: {}",
-            if files.is_empty() {
-                "none".to_string()
-            } else {
-                files.join("; ")
-            }
-        );
+        eprintln!("files closed: {closed}");
         return Err(Error::Run(failure.clone()));
     }
     if outcome.interrupted {
+        let signal = received_signal().map_or("a signal", |(_, name)| name);
         eprintln!(
-            "interrupted at t = {:.6} s (servo cycle {} of {total}); files closed: {}",
-            outcome.simulated_s,
-            outcome.servo_steps,
-            if files.is_empty() {
-                "none".to_string()
-            } else {
-                files.join("; ")
-            }
+            "{signal}: interrupted at t = {:.6} s (servo cycle {} of {total}); files closed: {closed}",
+            outcome.simulated_s, outcome.servo_steps,
         );
         return Err(Error::Interrupted);
     }
+    summary.peak_rss_mb = peak_rss_mb();
     if args.json {
         return print_json(&summary);
     }
     for line in &files {
-        println!("{line}");
+        outln!("{line}")?;
     }
-    println!(
+    outln!(
         "{}: {} drive, {:.3} s simulated in {:.2} s ({:.1}× real time, {:.0} servo steps/s)",
         summary.stage,
         summary.drive,
@@ -304,9 +388,9 @@ pub fn run(args: Args) -> Result<(), Error> {
         summary.wall_s,
         summary.realtime_factor,
         summary.servo_steps_per_s
-    );
+    )?;
     for (name, a) in &summary.axes {
-        println!(
+        outln!(
             "  {name}: error max {:.1} nm, rms {:.1} nm; mean velocity {:.6} mm/s; ripple {:.3}; noise {:.1} dB; stick-slip {}",
             a.max_abs_error_nm,
             a.rms_error_nm,
@@ -316,10 +400,10 @@ pub fn run(args: Args) -> Result<(), Error> {
             a.stick_slip_rad_s
                 .map(|w| format!("{w:.0} rad/s"))
                 .unwrap_or_else(|| "none".into())
-        );
+        )?;
     }
     if let Some(c) = &summary.contour_error_nm {
-        println!("  contour error: max {:.1} nm, rms {:.1} nm", c.max, c.rms);
+        outln!("  contour error: max {:.1} nm, rms {:.1} nm", c.max, c.rms)?;
     }
     Ok(())
 }
