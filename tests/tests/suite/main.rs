@@ -61,6 +61,7 @@ mod record_tee;
 mod record_wav;
 mod records_cli_bad_input;
 mod records_cli_files;
+mod records_cli_hardening;
 mod records_cli_python;
 mod records_cli_sigint;
 mod reproduce_claims;

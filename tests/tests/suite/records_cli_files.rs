@@ -53,10 +53,12 @@ fn run_in(dir: &Path, seed: &str, extra: &[&str]) -> Run {
         "{stdout}"
     );
     assert!(stdout.contains(&format!("({cycles} rows)")), "{stdout}");
-    for name in ["run.mcap", "run.csv", "run.wav"] {
-        let partial = dir.join(format!("{name}.partial"));
-        assert!(!partial.exists(), "{} left behind", partial.display());
-    }
+    let left: Vec<_> = std::fs::read_dir(dir)
+        .expect("read dir")
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .filter(|n| n.ends_with(".partial"))
+        .collect();
+    assert!(left.is_empty(), "temporaries left behind: {left:?}");
     Run {
         mcap: std::fs::read(dir.join("run.mcap")).expect("MCAP written"),
         csv: std::fs::read_to_string(dir.join("run.csv")).expect("CSV written"),

@@ -41,7 +41,18 @@ fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::Exi
 fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
     let dir = scratch_dir("sigint");
     let target = dir.join("long.mcap");
-    let partial = dir.join("long.mcap.partial");
+    // The run's temporary: `long.mcap.<6 random characters>.partial`.
+    let partial_of = |dir: &std::path::Path| {
+        std::fs::read_dir(dir)
+            .ok()?
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .find(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with("long.mcap.") && n.ends_with(".partial"))
+            })
+    };
     let stage = stage();
     let mut child = Command::new(common::binary())
         .args(["run", stage.to_str().expect("UTF-8 path")])
@@ -58,7 +69,9 @@ fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
     let start = Instant::now();
     let mut first_size = None;
     loop {
-        let size = std::fs::metadata(&partial).map(|m| m.len()).unwrap_or(0);
+        let size = partial_of(&dir)
+            .and_then(|p| std::fs::metadata(p).ok())
+            .map_or(0, |m| m.len());
         match first_size {
             None if size > 0 => first_size = Some(size),
             Some(first) if size > first => break,
@@ -69,8 +82,7 @@ fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
         }
         assert!(
             start.elapsed() < Duration::from_secs(120),
-            "{} did not grow within 2 minutes (size {size})",
-            partial.display()
+            "the MCAP's temporary did not grow within 2 minutes (size {size})"
         );
         std::thread::sleep(Duration::from_millis(10));
     }
@@ -120,7 +132,7 @@ fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
     );
 
     // Renamed into place, valid, and holding exactly the cycles run.
-    assert!(!partial.exists(), ".partial renamed away");
+    assert!(partial_of(&dir).is_none(), ".partial renamed away");
     let bytes = std::fs::read(&target).expect("the MCAP is in place");
     let summary = resodrive::record::mcap::Summary::read(&bytes)
         .expect("summary parses")

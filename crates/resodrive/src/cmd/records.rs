@@ -187,18 +187,14 @@ impl Staged {
             .ok_or_else(|| self.io_error("nothing was written"))?;
         if self.force {
             if let Err(e) = refuse_unless_replaceable(&self.path, self.flag, true) {
-                let kept = temp.keep().ok();
-                return Err(Error::Run(format!(
-                    "{e}; the output is kept as {}",
-                    kept.map_or("(lost)".into(), |p| p.display().to_string())
-                )));
+                let kept = self.kept_name(temp.keep().ok());
+                return Err(Error::Run(format!("{e}; the output is kept as {kept}")));
             }
             temp.persist(&self.path)
                 .map_err(|e| self.io_error(e.error))?;
         } else if let Err(e) = temp.persist_noclobber(&self.path) {
             let appeared = e.error.kind() == std::io::ErrorKind::AlreadyExists;
-            let kept = e.path.keep().ok();
-            let kept = kept.map_or("(lost)".into(), |p| p.display().to_string());
+            let kept = self.kept_name(e.path.keep().ok());
             return Err(if appeared {
                 Error::Run(format!(
                     "{} {}: a file appeared there while this ran; not replaced (--force would); the output is kept as {kept}",
@@ -210,6 +206,14 @@ impl Staged {
             });
         }
         Ok(self.path.clone())
+    }
+
+    /// A kept temporary named as the user named the output (`out/run.mcap.Xy12Ab.partial`).
+    fn kept_name(&self, kept: Option<PathBuf>) -> String {
+        match kept.as_deref().and_then(Path::file_name) {
+            Some(name) => self.path.with_file_name(name).display().to_string(),
+            None => "(lost)".into(),
+        }
     }
 
     /// Writes `text` to the file the way every output is written (for whole-text outputs
