@@ -21,12 +21,12 @@ use crate::stage::StageConfig;
 use crate::trajectory::Trajectory;
 use rayon::prelude::*;
 use resodrive_control::Controller;
-use resodrive_core::{AxisState, Real, ServoClock};
+use resodrive_core::{AxisState, Real, ServoClock, TraceSink};
 use resodrive_drive::DriveScheme;
 use resodrive_friction::FrictionLaw;
 use resodrive_motor::{CycleOutput, MotorModel, ResonantPlate};
 use serde::de::DeserializeOwned;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Runs every spec on `stage` in parallel on the current rayon pool (all cores by default;
 /// `pool.install(|| run_batch(..))` for another), without a trace sink. The outcomes are in
@@ -47,6 +47,47 @@ pub fn run_members(members: &[(StageConfig, RunSpec)]) -> Vec<RunOutcome> {
         .par_iter()
         .map(|(stage, spec)| experiment::run(stage, spec, &mut (), &mut |_, _| {}, &stop))
         .collect()
+}
+
+/// As [`run_members`], but each outcome goes to `done(index, result)` as soon as its run
+/// ends (completion order, on the worker thread) instead of being collected, so a caller
+/// can write every result while the others still run (`resodrive sweep` appends a row per
+/// case). Member `i` records into `make_sink(i)`, handed back with its outcome. A run that
+/// panics gives `Err(message)` and the others go on; once `stop` is set, runs in flight
+/// stop at their next servo boundary (`interrupted`) and runs not yet started are skipped
+/// (no `done` call). Each run's bits are those of [`experiment::run`] on its own: the thread
+/// count changes only the order of the calls and [`RunOutcome::wall_s`].
+pub fn run_members_each<S, M, D>(
+    members: &[(StageConfig, RunSpec)],
+    stop: &AtomicBool,
+    make_sink: M,
+    done: D,
+) where
+    S: TraceSink,
+    M: Fn(usize) -> S + Sync,
+    D: Fn(usize, Result<(RunOutcome, S), String>) + Sync,
+{
+    members
+        .par_iter()
+        .enumerate()
+        .for_each(|(i, (stage, spec))| {
+            if stop.load(Ordering::Relaxed) {
+                return;
+            }
+            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                let mut sink = make_sink(i);
+                let outcome = experiment::run(stage, spec, &mut sink, &mut |_, _| {}, stop);
+                (outcome, sink)
+            }))
+            .map_err(|panic| {
+                panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "the run panicked".to_string())
+            });
+            done(i, result);
+        });
 }
 
 /// Runs `f` on a fresh rayon pool of `threads` threads (0: one per core), so that the

@@ -9,6 +9,7 @@ pub mod plugins;
 pub mod records;
 pub mod reproduce;
 pub mod run;
+pub mod sweep;
 
 use clap::{Parser, Subcommand};
 use resodrive::core::Error;
@@ -37,6 +38,8 @@ enum Command {
     Reproduce(reproduce::Args),
     /// Servo-step throughput per friction law, drive and stage; real-time factors.
     Bench(bench::Args),
+    /// Parameter sweeps: plan the cases, run a shard of them on every core, merge shards.
+    Sweep(sweep::Args),
 }
 
 /// Runs the chosen subcommand.
@@ -49,5 +52,6 @@ pub fn dispatch(cli: Cli) -> Result<(), Error> {
         Command::Friction(args) => friction::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Sweep(args) => sweep::run(args),
     }
 }
