@@ -19,6 +19,7 @@ mod perf_support;
 mod record_support;
 mod records_cli_support;
 mod stack_support;
+mod sweep_support;
 
 // The tests.
 mod axis_ramps;
@@ -74,4 +75,10 @@ mod stack_non_orthogonality;
 mod stack_reaction_load;
 mod stack_rotary;
 mod stack_single_axis;
+mod sweep_bad_input;
+mod sweep_failures;
+mod sweep_merge_checks;
+mod sweep_resume;
+mod sweep_shards;
+mod sweep_slurm;
 mod trajectory_metrics;
