@@ -310,10 +310,10 @@ fn csv_table(m: &Manifest, rows: &[&Row]) -> String {
 fn levels(rows: &[&Row], key: &str) -> Vec<Value> {
     let mut out: Vec<Value> = Vec::new();
     for r in rows {
-        if let Some(v) = r.params.get(key) {
-            if !out.contains(v) {
-                out.push(v.clone());
-            }
+        if let Some(v) = r.params.get(key)
+            && !out.contains(v)
+        {
+            out.push(v.clone());
         }
     }
     if out.iter().all(Value::is_number) {
@@ -355,7 +355,7 @@ fn figure_specs(m: &Manifest, rows: &[&Row]) -> Vec<Figure> {
         vec![Value::Null]
     };
     let mut figs = Vec::new();
-    for key in m.varied.iter().filter(|k| *k != "drive" && *k != "seed") {
+    for key in plotted_keys(m, rows) {
         let xs = levels(rows, key);
         let numeric = xs.iter().all(Value::is_number);
         for name in &m.metrics {
@@ -418,6 +418,34 @@ fn figure_specs(m: &Manifest, rows: &[&Row]) -> Vec<Figure> {
         }
     }
     figs
+}
+
+/// The varied keys worth a figure or a table: not `drive` or `seed` (they are the lines
+/// and the band), and not a key whose value follows from an earlier varied key's (a zipped
+/// `duration_s` beside its `velocity_mm_s`), which would repeat that key's figure.
+fn plotted_keys<'a>(m: &'a Manifest, rows: &[&Row]) -> Vec<&'a String> {
+    let mut out: Vec<&String> = Vec::new();
+    for key in m.varied.iter().filter(|k| *k != "drive" && *k != "seed") {
+        let follows = out.iter().any(|earlier| {
+            let mut seen: Vec<(&Value, &Value)> = Vec::new();
+            rows.iter()
+                .all(|r| match (r.params.get(earlier), r.params.get(key)) {
+                    (Some(e), Some(v)) => match seen.iter().find(|(x, _)| *x == e) {
+                        Some((_, w)) => *w == v,
+                        None => {
+                            seen.push((e, v));
+                            true
+                        }
+                    },
+                    (None, None) => true,
+                    _ => false,
+                })
+        });
+        if !follows {
+            out.push(key);
+        }
+    }
+    out
 }
 
 fn file_safe(key: &str) -> String {
@@ -586,10 +614,10 @@ fn advantage(m: &Manifest, rows: &[&Row], md: &mut String) {
         .iter()
         .filter(|r| r.params.get("drive").and_then(Value::as_str) == Some("single_source"))
     {
-        if let (Some(s), Some(d)) = (metric(r, metric_name), dsdf.get(&others(r))) {
-            if *d > 0.0 {
-                pairs.push((r, s / d));
-            }
+        if let (Some(s), Some(d)) = (metric(r, metric_name), dsdf.get(&others(r)))
+            && *d > 0.0
+        {
+            pairs.push((r, s / d));
         }
     }
     if pairs.is_empty() {
@@ -606,7 +634,10 @@ fn advantage(m: &Manifest, rows: &[&Row], md: &mut String) {
         ratios.iter().filter(|r| **r >= 10.0).count(),
         ratios.len()
     );
-    for key in m.varied.iter().filter(|k| *k != "drive") {
+    for key in plotted_keys(m, rows)
+        .into_iter()
+        .chain(m.varied.iter().filter(|k| *k == "seed"))
+    {
         let lv = levels(rows, key);
         if lv.len() < 2 {
             continue;

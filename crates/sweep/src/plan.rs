@@ -407,7 +407,7 @@ fn build_case(
         .map_err(|e| {
             let path = track.path().to_string();
             let path = if path == "." { String::new() } else { path };
-            sweep.error(&exp_at(&path), e.to_string())
+            sweep.error(&exp_at(&path), e.message().trim())
         })?;
     if let Some(drive) = &exp.drive {
         let origin = drive_at.unwrap_or_else(|| at(&["experiment", "drive"]));

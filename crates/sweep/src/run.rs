@@ -475,13 +475,12 @@ pub fn run_shard(
                 line.push('\n');
                 let mut w = writer.lock().unwrap_or_else(|p| p.into_inner());
                 let (file, fails, error, ran) = &mut *w;
-                if error.is_none() {
-                    if let Err(e) = file
+                if error.is_none()
+                    && let Err(e) = file
                         .write_all(line.as_bytes())
                         .and_then(|()| file.sync_data())
-                    {
-                        *error = Some(io(&results)(e));
-                    }
+                {
+                    *error = Some(io(&results)(e));
                 }
                 *ran += 1;
                 if row.status == Status::Failed {

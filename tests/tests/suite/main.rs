@@ -78,6 +78,7 @@ mod stack_single_axis;
 mod sweep_bad_input;
 mod sweep_failures;
 mod sweep_merge_checks;
+mod sweep_plan;
 mod sweep_resume;
 mod sweep_shards;
 mod sweep_slurm;
