@@ -10,6 +10,7 @@ pub mod records;
 pub mod recover;
 pub mod reproduce;
 pub mod run;
+pub mod sweep;
 
 use clap::{Parser, Subcommand};
 use resodrive::core::Error;
@@ -40,6 +41,8 @@ enum Command {
     Bench(bench::Args),
     /// Rewrite a killed run's MCAP (`F.partial`) into a valid file of its complete chunks.
     Recover(recover::Args),
+    /// Parameter sweeps: plan the cases, run a shard of them on every core, merge shards.
+    Sweep(sweep::Args),
 }
 
 /// Runs the chosen subcommand.
@@ -53,5 +56,6 @@ pub fn dispatch(cli: Cli) -> Result<(), Error> {
         Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Recover(args) => recover::run(args),
+        Command::Sweep(args) => sweep::run(args),
     }
 }
