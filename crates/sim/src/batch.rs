@@ -157,8 +157,8 @@ impl<D: FrictionLaw + ?Sized, G: FrictionLaw + ?Sized> MonoAxis<D, G> {
         let k = self.cycle;
         let waveform = command(
             &mut self.encoder,
-            &self.trajectory,
-            self.controller.as_mut(),
+            self.trajectory.setpoint(self.clock.cycle_start_s(k)),
+            Some(self.controller.as_mut()),
             self.drive.as_mut(),
             &self.clock,
             k,

@@ -46,6 +46,13 @@ pub struct Axis {
     pub output: CycleOutput,
     /// Metres at the slider per joint unit (1; a rotary axis: its ring radius [m/rad]).
     pub scale_m: Real,
+    /// A setpoint from outside (joint units) that the controller follows instead of
+    /// `trajectory` while it is `Some`: an online profile generator (`resodrive serve`)
+    /// sets it before every [`Engine::step`]. `None` (default): the trajectory.
+    pub setpoint: Option<Setpoint>,
+    /// Servo on (default): the controller closes the loop. Off: the effort is 0 (the drive
+    /// idles) and the controller is not called; see [`Axis::set_servo`].
+    servo_on: bool,
     max_amplitude_n: Real,
 }
 
@@ -80,15 +87,15 @@ impl AxisLoad {
 
 /// Steps 1–3 of the servo step for one axis at cycle `k` (shared by [`Engine::step`] and
 /// the monomorphized [`crate::batch::MonoAxis`]): the encoder reads `position_m`, the
-/// controller follows the trajectory's setpoint at the slider (joint units × `scale_m`,
-/// exact for 1), its effort is clamped to [−1, 1] (0 if not finite), and the drive scheme
-/// turns it into the cycle's waveform.
+/// controller follows `setpoint` (joint units; × `scale_m` at the slider, exact for 1),
+/// its effort is clamped to [−1, 1] (0 if not finite; 0 without a controller: servo off),
+/// and the drive scheme turns it into the cycle's waveform.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub(crate) fn command(
     encoder: &mut Encoder,
-    trajectory: &Trajectory,
-    controller: &mut dyn Controller,
+    setpoint: Setpoint,
+    controller: Option<&mut dyn Controller>,
     drive: &mut dyn DriveScheme,
     clock: &ServoClock,
     k: u64,
@@ -98,15 +105,14 @@ pub(crate) fn command(
 ) -> Command {
     let period = clock.servo_period_s();
     let encoder_m = encoder.sample(position_m);
-    let setpoint = trajectory.setpoint(clock.cycle_start_s(k));
     let at_slider = Setpoint {
         position_m: setpoint.position_m * scale_m,
         velocity_m_s: setpoint.velocity_m_s * scale_m,
         acceleration_m_s2: setpoint.acceleration_m_s2 * scale_m,
     };
-    let effort = controller
-        .effort(&at_slider, encoder_m, period)
-        .clamp(-1.0, 1.0);
+    let effort = controller.map_or(0.0, |c| {
+        c.effort(&at_slider, encoder_m, period).clamp(-1.0, 1.0)
+    });
     let effort = if effort.is_finite() { effort } else { 0.0 };
     Command {
         setpoint,
@@ -135,6 +141,28 @@ impl Axis {
     /// The drive scheme's registered name (`"dsdf"`).
     pub fn drive_name(&self) -> &'static str {
         self.drive.typetag_name()
+    }
+
+    /// Replaces the drive scheme from the next servo cycle on (reset first), e.g. to switch
+    /// an axis between single-source and DSDF while the stage runs.
+    pub fn set_drive(&mut self, mut drive: Box<dyn DriveScheme>) {
+        drive.reset();
+        self.drive = drive;
+    }
+
+    /// Switches the servo loop on or off from the next cycle on. Off: effort 0. Switching
+    /// it on resets the controller (integrator and derivative memory), as a controller
+    /// does when its loop closes afresh.
+    pub fn set_servo(&mut self, on: bool) {
+        if on && !self.servo_on {
+            self.controller.reset();
+        }
+        self.servo_on = on;
+    }
+
+    /// Whether the servo loop is on ([`Axis::set_servo`]).
+    pub fn servo_on(&self) -> bool {
+        self.servo_on
     }
 }
 
@@ -212,6 +240,8 @@ impl Engine {
                     load,
                     output: CycleOutput::default(),
                     scale_m,
+                    setpoint: None,
+                    servo_on: true,
                 }
             })
             .collect::<Vec<_>>();
@@ -296,8 +326,9 @@ impl Engine {
                 waveform,
             } = command(
                 &mut axis.encoder,
-                &axis.trajectory,
-                axis.controller.as_mut(),
+                axis.setpoint
+                    .unwrap_or_else(|| axis.trajectory.setpoint(self.clock.cycle_start_s(k))),
+                axis.servo_on.then_some(axis.controller.as_mut()),
                 axis.drive.as_mut(),
                 &self.clock,
                 k,

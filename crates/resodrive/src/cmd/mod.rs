@@ -9,6 +9,7 @@ pub mod plugins;
 pub mod records;
 pub mod reproduce;
 pub mod run;
+pub mod serve;
 
 use clap::{Parser, Subcommand};
 use resodrive::core::Error;
@@ -37,6 +38,8 @@ enum Command {
     Reproduce(reproduce::Args),
     /// Servo-step throughput per friction law, drive and stage; real-time factors.
     Bench(bench::Args),
+    /// A virtual PI C-867: GCS 2.0 over TCP for PIPython in front of the simulated stage.
+    Serve(serve::Args),
 }
 
 /// Runs the chosen subcommand.
@@ -49,5 +52,6 @@ pub fn dispatch(cli: Cli) -> Result<(), Error> {
         Command::Friction(args) => friction::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Serve(args) => serve::run(args),
     }
 }
