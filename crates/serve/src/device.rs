@@ -732,10 +732,14 @@ impl Device {
                 Ok(Response::reply(gcs::lines(&lines)))
             }
             "DRT" => {
-                if args.is_empty() || args.len() % 2 != 0 {
-                    return Err(GcsError::ParamSyntax);
-                }
-                for p in args.chunks(2) {
+                // `DRT table source value` (PIPython sends the value, 0); `DRT table
+                // source` is taken too.
+                let width = match args.len() {
+                    n if n > 0 && n % 3 == 0 => 3,
+                    n if n > 0 && n % 2 == 0 => 2,
+                    _ => return Err(GcsError::ParamSyntax),
+                };
+                for p in args.chunks(width) {
                     let table = gcs::parse_int(&p[0]).ok_or(GcsError::ParamSyntax)?;
                     let source = gcs::parse_int(&p[1]).ok_or(GcsError::ParamSyntax)?;
                     self.recorder.set_trigger(table, source)?;
