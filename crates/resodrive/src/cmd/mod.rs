@@ -11,6 +11,7 @@ pub mod recover;
 pub mod reproduce;
 pub mod run;
 pub mod sweep;
+pub mod serve;
 
 use clap::{Parser, Subcommand};
 use resodrive::core::Error;
@@ -43,6 +44,8 @@ enum Command {
     Recover(recover::Args),
     /// Parameter sweeps: plan the cases, run a shard of them on every core, merge shards.
     Sweep(sweep::Args),
+    /// A virtual PI C-867: GCS 2.0 over TCP for PIPython in front of the simulated stage.
+    Serve(serve::Args),
 }
 
 /// Runs the chosen subcommand.
@@ -57,5 +60,6 @@ pub fn dispatch(cli: Cli) -> Result<(), Error> {
         Command::Bench(args) => bench::run(args),
         Command::Recover(args) => recover::run(args),
         Command::Sweep(args) => sweep::run(args),
+        Command::Serve(args) => serve::run(args),
     }
 }
