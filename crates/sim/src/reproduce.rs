@@ -28,14 +28,16 @@ mod analysis;
 mod experiments;
 pub mod report;
 mod sinks;
+pub mod steady;
 pub mod targets;
 
 pub use analysis::{Spectrum, amplitude_spectrum_db, decimate_min_max};
 pub use experiments::{
     CV_DURATION_FULL_S, CV_VELOCITIES_MM_S, NOISE_DURATION_FULL_S, NOISE_VELOCITIES_MM_S,
     PAPER_OMEGA0_RAD_S, RAMP_ACCELERATION_M_S2, REVERSAL_WINDOW_S, SETTLE_EXTRA_S, SINES, SineCase,
-    paper_constant_velocity,
+    cv_seeds, paper_constant_velocity,
 };
+pub use steady::{StartUp, Steady};
 
 use crate::experiment::{self, RunSpec};
 use crate::stage::{LoadedStage, StageConfig, parse_stage};
@@ -169,6 +171,8 @@ impl Options {
 pub struct Job {
     /// Which experiments use it (a run can serve two: the sensitivity baseline).
     pub used_by: Vec<String>,
+    /// The moving axis (the others hold position at 0).
+    pub axis: String,
     /// The drive of every axis.
     pub drive: Drive,
     /// Every override applied, in order: the user's, the experiment's, then the drive's.
@@ -210,8 +214,10 @@ pub struct Plan {
     pub options: Options,
     /// The base stage as loaded with the user's `--set`s only.
     pub stage: LoadedStage,
-    /// The moving axis (the stage's first).
+    /// The first moving axis (the stage's first; sensitivity and force waveforms run on it).
     pub axis: String,
+    /// Every axis the experiments move in turn (all of the stage's, in stage order).
+    pub axes: Vec<String>,
     /// The distinct runs, in experiment order.
     pub jobs: Vec<Job>,
     experiments: experiments::Experiments,
@@ -243,13 +249,15 @@ pub fn plan(options: &Options) -> Result<Plan, Error> {
         .first()
         .map(|a| a.name.clone())
         .ok_or_else(|| Error::Input(format!("{file}: the stage has no axis")))?;
+    let axes: Vec<String> = base.config.axes.iter().map(|a| a.name.clone()).collect();
     let mut builder = experiments::Builder::new(options, &base, &source, &file, &axis)?;
-    let experiments = builder.build()?;
+    let experiments = builder.build(&axes)?;
     let jobs = builder.into_jobs();
     Ok(Plan {
         options: options.clone(),
         stage: base,
         axis,
+        axes,
         jobs,
         experiments,
     })
@@ -277,6 +285,10 @@ struct JobOutput {
     rocking_amplitude_rad: Real,
     /// Recorded substeps.
     substeps: Vec<SubstepFrame>,
+    /// The start-up (constant-velocity and noise runs: the ramp; others: up to the settle time).
+    startup: StartUp,
+    /// The steady state after the run's own settle point ([`steady`]).
+    steady: Steady,
 }
 
 /// Decimated time series of one run for the figures (≤ [`TRACE_POINTS`] buckets): per
@@ -341,6 +353,10 @@ pub struct SinePlot {
 /// A noise figure and the sound: both drives at one velocity.
 #[derive(Clone, Debug)]
 pub struct NoisePlot {
+    /// The moving axis.
+    pub axis: String,
+    /// File name of the spectrum figure.
+    pub figure: String,
     /// Commanded velocity [mm/s].
     pub velocity_mm_s: Real,
     /// Servo rate the signals are sampled at [Hz].
@@ -415,16 +431,16 @@ pub fn execute(
                 let now = done.fetch_add(delta, Ordering::Relaxed) + delta;
                 progress(now, total);
             };
-            run_job(job, &plan.axis, &mut tick, stop)
+            run_job(job, &mut tick, stop)
         })
         .collect();
     let wall_s = start.elapsed().as_secs_f64();
     experiments::assemble(plan, &outputs, wall_s)
 }
 
-fn run_job(job: &Job, axis: &str, tick: &mut dyn FnMut(u64, u64), stop: &AtomicBool) -> JobOutput {
+fn run_job(job: &Job, tick: &mut dyn FnMut(u64, u64), stop: &AtomicBool) -> JobOutput {
     let stage = job.stage();
-    let i = stage.axis_index(axis).unwrap_or(0);
+    let i = stage.axis_index(&job.axis).unwrap_or(0);
     let mut trajectories = vec![Trajectory::Hold { position_m: 0.0 }; stage.axes.len()];
     trajectories[i] = job.trajectory.clone();
     let spec = RunSpec {
@@ -508,17 +524,26 @@ pub struct RunInfo {
     pub stage_fingerprint: String,
 }
 
-/// A constant-velocity row (Figs. 18–23).
+/// A constant-velocity row (Figs. 18–23): the steady state over several seeds, the
+/// start-up apart.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ConstantVelocityRow {
+    /// The moving axis.
+    pub axis: String,
     /// Commanded velocity [mm/s].
     pub velocity_mm_s: Real,
     /// `single_source` or `dsdf`.
     pub drive: Drive,
-    /// Largest |command − encoder| after settling [nm].
+    /// The seeds run (friction scatter, encoder noise: whatever the stage seeds).
+    pub seeds: Vec<u64>,
+    /// Largest |command − encoder| in the steady state, mean over the seeds [nm].
     pub max_abs_error_nm: Real,
-    /// RMS following error after settling [nm].
+    /// The smallest of the seeds' steady max errors [nm].
+    pub max_abs_error_nm_min: Real,
+    /// The largest of the seeds' steady max errors [nm].
+    pub max_abs_error_nm_max: Real,
+    /// RMS following error in the steady state, mean over the seeds [nm].
     pub rms_error_nm: Real,
     /// The paper's number [nm] (`None` where it gives none: single-source at 1 mm/s).
     pub paper_nm: Option<Real>,
@@ -528,17 +553,29 @@ pub struct ConstantVelocityRow {
     pub target: String,
     /// The rule applied to `max_abs_error_nm`.
     pub verdict: Verdict,
-    /// Mean velocity after settling [mm/s].
+    /// Mean velocity in the steady state (first seed) [mm/s].
     pub mean_velocity_mm_s: Real,
-    /// Distance moved after settling [nm].
+    /// Distance moved in the steady state (first seed) [nm].
     pub distance_nm: Real,
-    /// Velocity ripple (1 ms window) [-].
+    /// Velocity ripple (1 ms window, first seed) [-].
     pub velocity_ripple: Real,
-    /// Stick-slip onset rate ×2π [rad/s], `null` without stick-slip.
+    /// ω0: the stick→slip onset rate ×2π in the steady state, mean over the seeds that
+    /// stick-slip [rad/s], `null` without stick-slip.
     pub stick_slip_rad_s: Option<Real>,
+    /// Stick-slip periods in the steady state (first seed).
+    pub stick_slip_periods: Real,
+    /// Cross-check of ω0: the friction force's fundamental (first seed) [rad/s].
+    pub friction_fundamental_rad_s: Option<Real>,
+    /// The vibrator spectrum's strongest 5–2000 Hz peak (first seed) [rad/s]: locks onto
+    /// ω_n or a harmonic, not ω0.
+    pub spectrum_peak_rad_s: Option<Real>,
+    /// Start of the steady state (first seed) [s].
+    pub steady_from_s: Real,
+    /// The start-up (first seed).
+    pub startup: StartUp,
     /// The figure.
     pub figure: String,
-    /// How it was run.
+    /// How it was run (first seed).
     pub run: RunInfo,
 }
 
@@ -546,6 +583,8 @@ pub struct ConstantVelocityRow {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SineRow {
+    /// The moving axis.
+    pub axis: String,
     /// Amplitude [mm].
     pub amplitude_mm: Real,
     /// Frequency [Hz].
@@ -584,7 +623,7 @@ pub struct ForcedAmplitude {
     pub k_theta_n_m_per_rad: Real,
     /// ω_n [rad/s] (eq. 12).
     pub omega_n_rad_s: Real,
-    /// ω0 used: the run's dominant frequency [rad/s].
+    /// ω0 used: the run's stick→slip rate [rad/s].
     pub omega0_rad_s: Real,
     /// Eq. 15's |A| [rad].
     pub predicted_amplitude_rad: Real,
@@ -598,14 +637,23 @@ pub struct ForcedAmplitude {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct NoiseRow {
+    /// The moving axis.
+    pub axis: String,
     /// Commanded velocity [mm/s].
     pub velocity_mm_s: Real,
     /// `single_source` or `dsdf`.
     pub drive: Drive,
-    /// A-weighted vibrator tip velocity level [dB re 1 nm/s] (MODEL.md §3).
+    /// A-weighted vibrator tip velocity level in the steady state [dB re 1 nm/s] (MODEL.md §3).
     pub noise_level_db: Real,
-    /// Dominant peak 5–2000 Hz of the vibrator tip velocity [rad/s], `null` if silent.
+    /// Dominant peak 5–2000 Hz of the vibrator tip velocity [rad/s], `null` if silent: the
+    /// spectrum peak, which locks onto ω_n or a harmonic (reported beside ω0, not as it).
     pub dominant_rad_s: Option<Real>,
+    /// ω0: the run's stick→slip rate in the steady state [rad/s], `null` without stick-slip.
+    pub stick_slip_rad_s: Option<Real>,
+    /// Cross-check of ω0: the friction force's fundamental [rad/s].
+    pub friction_fundamental_rad_s: Option<Real>,
+    /// Start of the steady state [s].
+    pub steady_from_s: Real,
     /// The paper's ω0 at this velocity [rad/s] (≈150 at 0.2, ≈350 at 0.6 mm/s).
     pub paper_dominant_rad_s: Option<Real>,
     /// Eq. 15 against the measured rocking (`null` without ω0 or motor figures).
@@ -664,7 +712,8 @@ pub struct ForceRow {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SensitivityRow {
-    /// The parameter varied (`mu_static`, `moving_mass`, `friction_law`, `mode_q`, `seed`).
+    /// The parameter varied (`mu_static`, `moving_mass`, `friction_law`, `scatter`,
+    /// `mode_q`, `encoder`, `seed`).
     pub parameter: String,
     /// The point, for people (`μs = 0.25`).
     pub label: String,
@@ -676,10 +725,12 @@ pub struct SensitivityRow {
     pub seed: u64,
     /// Commanded velocity [mm/s].
     pub velocity_mm_s: Real,
-    /// Single-source max error [nm].
+    /// Single-source steady max error [nm].
     pub single_source_max_abs_error_nm: Real,
-    /// DSDF max error [nm].
+    /// DSDF steady max error [nm].
     pub dsdf_max_abs_error_nm: Real,
+    /// Single-source steady ω0 (stick→slip rate) [rad/s].
+    pub single_source_stick_slip_rad_s: Option<Real>,
     /// single-source / DSDF (`null` when DSDF's error is 0).
     pub advantage: Option<Real>,
     /// Whether single-source ≥ 10 × DSDF (the 10× rule).
@@ -694,8 +745,10 @@ pub struct Meta {
     pub stage: String,
     /// Stage file as given.
     pub stage_file: String,
-    /// The moving axis.
+    /// The first moving axis (sensitivity and force waveforms).
     pub axis: String,
+    /// Every axis moved in turn.
+    pub axes: Vec<String>,
     /// Base seed.
     pub seed: u64,
     /// Quick mode.
@@ -714,6 +767,14 @@ pub struct Meta {
     pub servo_cycles: u64,
     /// Whether a run was interrupted.
     pub interrupted: bool,
+    /// Targets labelled `fitted` that meet their rule.
+    pub fitted_met: usize,
+    /// Targets labelled `fitted`.
+    pub fitted: usize,
+    /// Targets labelled `predicted` that hold.
+    pub predictions_held: usize,
+    /// Targets labelled `predicted`.
+    pub predictions: usize,
     /// The motor's derived figures (`inspect`) on the base stage.
     pub motor_figures: Vec<MotorFigure>,
     /// Wall-clock time of the whole reproduction [s] (not deterministic).

@@ -264,12 +264,9 @@ fn write_sounds(out: &Path, outcome: &mut Reproduction) -> Result<Vec<(String, S
                 if own_peak > 0.0 { 20.0 * (own_peak * gain).log10() } else { -120.0 }
             ),
         ));
-        for row in outcome
-            .results
-            .noise
-            .iter_mut()
-            .filter(|r| r.velocity_mm_s == SOUND_VELOCITY_MM_S && r.drive == *drive)
-        {
+        for row in outcome.results.noise.iter_mut().filter(|r| {
+            r.axis == plot.axis && r.velocity_mm_s == SOUND_VELOCITY_MM_S && r.drive == *drive
+        }) {
             row.wav_file = Some(name.clone());
             row.wav_gain_full_scale_per_m_s = Some(gain);
         }

@@ -2,19 +2,38 @@
 //! eq. 15.
 
 use super::sinks::ReproSink;
-use super::{ForcedAmplitude, Job, JobOutput, TRACE_POINTS, Trace};
-use crate::experiment::RunOutcome;
+use super::{ForcedAmplitude, Job, JobOutput, TRACE_POINTS, Trace, steady};
+use crate::experiment::{AxisSummary, RunOutcome, STICK_THRESHOLD_M_S};
 use crate::metrics;
+use crate::trajectory::Trajectory;
 use resodrive_core::Real;
 use serde::Serialize;
 use std::f64::consts::TAU;
 
 /// Reduces a finished run.
+///
+/// A ramp (constant velocity, noise) is measured from its own settle point
+/// ([`steady::settle_index`]): every figure of merit in the summary is recomputed from
+/// there. Other trajectories keep the job's settle time.
 pub(super) fn reduce(job: &Job, axis: usize, outcome: &RunOutcome, sink: ReproSink) -> JobOutput {
-    let summary = outcome.axis_summary(axis);
     let s = &outcome.series[axis];
     let rate = outcome.servo_rate_hz;
-    let settle = ((job.settle_s * rate).round() as usize).min(s.error_m.len());
+    let fixed = ((job.settle_s * rate).round() as usize).min(s.error_m.len());
+    let settle = match job.trajectory {
+        Trajectory::Ramp { .. } => {
+            steady::settle_index(&s.velocity_m_s, rate, job.settle_s, STICK_THRESHOLD_M_S)
+        }
+        _ => fixed,
+    };
+    let (startup, steady_state) = steady::split(
+        &s.error_m,
+        &s.velocity_m_s,
+        &sink.friction_n,
+        rate,
+        settle,
+        STICK_THRESHOLD_M_S,
+    );
+    let summary = summary_from(outcome, axis, settle);
     let distance_m = match (s.position_m.get(settle), s.position_m.last()) {
         (Some(a), Some(b)) => b - a,
         _ => 0.0,
@@ -62,6 +81,37 @@ pub(super) fn reduce(job: &Job, axis: usize, outcome: &RunOutcome, sink: ReproSi
         friction_variation_n,
         rocking_amplitude_rad,
         substeps: sink.substeps,
+        startup,
+        steady: steady_state,
+    }
+}
+
+/// The run's summary figures after sample `settle` (as `AxisSummary` computes them after the
+/// job's settle time).
+fn summary_from(outcome: &RunOutcome, axis: usize, settle: usize) -> AxisSummary {
+    let s = &outcome.series[axis];
+    let rate = outcome.servo_rate_hz;
+    let dt = 1.0 / rate;
+    let settle = settle.min(s.error_m.len());
+    let stats = metrics::following_error(&s.error_m, settle);
+    let noise = &s.vibrator_tip_velocity_m_s[settle.min(s.vibrator_tip_velocity_m_s.len())..];
+    AxisSummary {
+        max_abs_error_nm: stats.max_abs_m * 1e9,
+        rms_error_nm: stats.rms_m * 1e9,
+        mean_velocity_mm_s: metrics::mean_velocity(&s.position_m, dt, settle) * 1e3,
+        velocity_ripple: metrics::velocity_ripple(
+            &s.position_m,
+            dt,
+            settle,
+            metrics::VELOCITY_RIPPLE_WINDOW_S,
+        ),
+        noise_level_db: metrics::a_weighted_velocity_level_db(noise, rate),
+        dominant_rad_s: metrics::dominant_frequency_rad_s(noise, rate, metrics::DOMINANT_BAND_HZ),
+        stick_slip_rad_s: metrics::stick_slip_frequency_rad_s(
+            s.velocity_m_s.get(settle..).unwrap_or(&[]),
+            rate,
+            STICK_THRESHOLD_M_S,
+        ),
     }
 }
 

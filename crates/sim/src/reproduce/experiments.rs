@@ -19,11 +19,18 @@ use std::sync::Arc;
 /// Constant velocities [mm/s] of Figs. 18–23 (MODEL.md §7).
 pub const CV_VELOCITIES_MM_S: [Real; 4] = [0.001, 0.025, 0.1, 1.0];
 
-/// Full-length duration of each constant-velocity run [s], settle time included: long
-/// enough that the slowest run moves a measurable distance (0.001 mm/s × 2 s = 2 µm,
-/// i.e. 2000 encoder counts) and the others many stick-slip periods (the paper's
-/// ω0 ≈ 150–350 rad/s is a period of 18–42 ms). Quick mode runs a third of it.
-pub const CV_DURATION_FULL_S: [Real; 4] = [2.0, 1.0, 1.0, 1.0];
+/// Full-length duration of each constant-velocity run [s], start-up included: after the
+/// settle point (0.25 s or five stick-slip periods after the first onset, [`super::steady`])
+/// at least ten single-source stick-slip periods remain at the fitted loop's slowest ω0
+/// (≈ 75 rad/s at 0.001 mm/s: 84 ms a period), and the slowest run moves 2.5 µm (2500
+/// encoder counts). Quick mode runs half of it.
+pub const CV_DURATION_FULL_S: [Real; 4] = [2.5, 2.0, 2.0, 2.0];
+
+/// Seeds of every constant-velocity point: five in full (the headline numbers are means
+/// over them, with their spread), two in quick mode.
+pub fn cv_seeds(base: u64, quick: bool) -> Vec<u64> {
+    (0..if quick { 2 } else { 5 }).map(|k| base + k).collect()
+}
 
 /// The acceleration limit of every ramp [m/s²] (100 mm/s²: 1 mm/s is reached in 10 ms,
 /// well inside the settle time; the U-781 moves at up to 10 mm/s, so 100 mm/s² is gentle).
@@ -43,7 +50,7 @@ pub const NOISE_VELOCITIES_MM_S: [Real; 2] = [0.2, 0.6];
 pub const PAPER_OMEGA0_RAD_S: [Real; 2] = [150.0, 350.0];
 
 /// Full-length noise run [s]: 2 s gives 0.5 Hz spectral bins (ω0 ≈ 150 rad/s is 24 Hz) and
-/// a WAV one can listen to. Quick mode runs a third of it.
+/// a WAV one can listen to. Quick mode runs half of it.
 pub const NOISE_DURATION_FULL_S: Real = 2.0;
 
 /// Window around each direction change for `reversal_error_nm` [s]: ±20 ms = 400 servo
@@ -131,15 +138,18 @@ const STRIBECK_VELOCITY_M_S: Real = 1e-3;
 /// of `ModeResonance::q` (τ = 2Q/ω ≈ 0.1 ms, two servo cycles at 155 kHz), 100 twice that.
 const DEFAULT_Q_SPREAD: [Real; 2] = [50.0, 100.0];
 
-/// A constant-velocity pair.
+/// A constant-velocity point: one pair per seed.
 #[derive(Clone, Debug)]
 pub(super) struct CvCase {
+    axis: String,
     velocity_mm_s: Real,
-    jobs: [usize; 2],
+    seeds: Vec<u64>,
+    jobs: Vec<[usize; 2]>,
 }
 
 #[derive(Clone, Debug)]
 pub(super) struct SineExp {
+    axis: String,
     case: SineCase,
     jobs: [usize; 2],
     reversals_s: Vec<Real>,
@@ -147,6 +157,7 @@ pub(super) struct SineExp {
 
 #[derive(Clone, Debug)]
 pub(super) struct NoiseExp {
+    axis: String,
     velocity_mm_s: Real,
     paper_omega0: Real,
     jobs: [usize; 2],
@@ -197,6 +208,8 @@ pub(super) struct Builder<'a> {
     source: &'a str,
     file: &'a str,
     axis: &'a str,
+    /// The axis the next jobs move.
+    moving: String,
     scale: Real,
     jobs: Vec<Job>,
     index: HashMap<String, usize>,
@@ -211,13 +224,14 @@ impl<'a> Builder<'a> {
         file: &'a str,
         axis: &'a str,
     ) -> Result<Self, Error> {
-        let scale = options.duration_scale * if options.quick { 1.0 / 3.0 } else { 1.0 };
+        let scale = options.duration_scale * if options.quick { 0.5 } else { 1.0 };
         Ok(Self {
             options,
             base,
             source,
             file,
             axis,
+            moving: axis.to_string(),
             scale,
             jobs: Vec::new(),
             index: HashMap::new(),
@@ -256,7 +270,8 @@ impl<'a> Builder<'a> {
         overrides.extend_from_slice(experiment_overrides);
         overrides.extend(self.drive_overrides(drive));
         let key = format!(
-            "{overrides:?}|{seed}|{trajectory:?}|{duration_s:e}|{settle_s:e}|{substep_cycles:?}"
+            "{}|{overrides:?}|{seed}|{trajectory:?}|{duration_s:e}|{settle_s:e}|{substep_cycles:?}",
+            self.moving
         );
         if let Some(&i) = self.index.get(&key) {
             let job = &mut self.jobs[i];
@@ -279,6 +294,7 @@ impl<'a> Builder<'a> {
         let i = self.jobs.len();
         self.jobs.push(Job {
             used_by: vec![used_by.to_string()],
+            axis: self.moving.clone(),
             drive,
             overrides,
             seed,
@@ -360,7 +376,9 @@ impl<'a> Builder<'a> {
         )
     }
 
-    pub(super) fn build(&mut self) -> Result<Experiments, Error> {
+    /// Every experiment's jobs: constant velocity, sines and noise on each of `axes` in
+    /// turn (the others holding), force waveforms and the sensitivity spread on the first.
+    pub(super) fn build(&mut self, axes: &[String]) -> Result<Experiments, Error> {
         let options = self.options;
         let seed = options.seed;
         let mut ex = Experiments::default();
@@ -404,62 +422,11 @@ impl<'a> Builder<'a> {
             _ => None,
         };
 
-        if options.runs(ExperimentKind::ConstantVelocity) {
-            for (i, &velocity_mm_s) in CV_VELOCITIES_MM_S.iter().enumerate() {
-                let jobs = self.cv_pair("constant_velocity", &[], seed, i)?;
-                ex.cv.push(CvCase {
-                    velocity_mm_s,
-                    jobs,
-                });
-            }
+        for moving in axes {
+            self.moving = moving.clone();
+            self.per_axis_experiments(&mut ex, moving)?;
         }
-        if options.runs(ExperimentKind::Sine) {
-            let periods = if options.quick { 1.0 } else { 2.0 } * options.duration_scale;
-            for case in SINES {
-                let period = 1.0 / case.frequency_hz;
-                let traj = Trajectory::Sine {
-                    centre_m: 0.0,
-                    amplitude_m: case.amplitude_mm * 1e-3,
-                    frequency_hz: case.frequency_hz,
-                    // Starts at rest at −A (a reversal, excluded with the settle time).
-                    phase_rad: -FRAC_PI_2,
-                };
-                // A 5 ms margin past the last window so it is complete.
-                let duration =
-                    Self::duration(SINE_SETTLE_S, periods * period + REVERSAL_WINDOW_S + 0.005);
-                let reversals_s = traj.reversals(
-                    SINE_SETTLE_S + REVERSAL_WINDOW_S,
-                    duration - REVERSAL_WINDOW_S,
-                );
-                let jobs = self.pair(
-                    "sine",
-                    &[],
-                    seed,
-                    traj,
-                    duration,
-                    SINE_SETTLE_S,
-                    None,
-                    false,
-                )?;
-                ex.sine.push(SineExp {
-                    case,
-                    jobs,
-                    reversals_s,
-                });
-            }
-        }
-        if options.runs(ExperimentKind::Noise) {
-            for (v, w0) in NOISE_VELOCITIES_MM_S.into_iter().zip(PAPER_OMEGA0_RAD_S) {
-                let (traj, settle) = Self::ramp(v);
-                let duration = Self::duration(settle, NOISE_DURATION_FULL_S * self.scale);
-                let jobs = self.pair("noise", &[], seed, traj, duration, settle, None, true)?;
-                ex.noise.push(NoiseExp {
-                    velocity_mm_s: v,
-                    paper_omega0: w0,
-                    jobs,
-                });
-            }
-        }
+        self.moving = self.axis.to_string();
         if options.runs(ExperimentKind::ForceWaveforms) {
             let rate = base.servo_rate_hz;
             for (v, speed) in FORCE_SPEEDS {
@@ -502,7 +469,78 @@ impl<'a> Builder<'a> {
         Ok(ex)
     }
 
-    /// The spread: μs, moving mass, friction law, mode Q, seed. Each point is a set of
+    /// Constant velocity, sines and noise with `moving` the moving axis.
+    fn per_axis_experiments(&mut self, ex: &mut Experiments, moving: &str) -> Result<(), Error> {
+        let options = self.options;
+        let seed = options.seed;
+        if options.runs(ExperimentKind::ConstantVelocity) {
+            let seeds = cv_seeds(seed, options.quick);
+            for (i, &velocity_mm_s) in CV_VELOCITIES_MM_S.iter().enumerate() {
+                let mut jobs = Vec::new();
+                for &s in &seeds {
+                    jobs.push(self.cv_pair("constant_velocity", &[], s, i)?);
+                }
+                ex.cv.push(CvCase {
+                    axis: moving.to_string(),
+                    velocity_mm_s,
+                    seeds: seeds.clone(),
+                    jobs,
+                });
+            }
+        }
+        if options.runs(ExperimentKind::Sine) {
+            let periods = if options.quick { 1.0 } else { 2.0 } * options.duration_scale;
+            for case in SINES {
+                let period = 1.0 / case.frequency_hz;
+                let traj = Trajectory::Sine {
+                    centre_m: 0.0,
+                    amplitude_m: case.amplitude_mm * 1e-3,
+                    frequency_hz: case.frequency_hz,
+                    // Starts at rest at −A (a reversal, excluded with the settle time).
+                    phase_rad: -FRAC_PI_2,
+                };
+                // A 5 ms margin past the last window so it is complete.
+                let duration =
+                    Self::duration(SINE_SETTLE_S, periods * period + REVERSAL_WINDOW_S + 0.005);
+                let reversals_s = traj.reversals(
+                    SINE_SETTLE_S + REVERSAL_WINDOW_S,
+                    duration - REVERSAL_WINDOW_S,
+                );
+                let jobs = self.pair(
+                    "sine",
+                    &[],
+                    seed,
+                    traj,
+                    duration,
+                    SINE_SETTLE_S,
+                    None,
+                    false,
+                )?;
+                ex.sine.push(SineExp {
+                    axis: moving.to_string(),
+                    case,
+                    jobs,
+                    reversals_s,
+                });
+            }
+        }
+        if options.runs(ExperimentKind::Noise) {
+            for (v, w0) in NOISE_VELOCITIES_MM_S.into_iter().zip(PAPER_OMEGA0_RAD_S) {
+                let (traj, settle) = Self::ramp(v);
+                let duration = Self::duration(settle, NOISE_DURATION_FULL_S * self.scale);
+                let jobs = self.pair("noise", &[], seed, traj, duration, settle, None, true)?;
+                ex.noise.push(NoiseExp {
+                    axis: moving.to_string(),
+                    velocity_mm_s: v,
+                    paper_omega0: w0,
+                    jobs,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The spread: μs, moving mass, friction law, scatter, mode Q, encoder, seed. Each point is a set of
     /// overrides on the stage as given; an empty set with the base seed is the baseline.
     fn sensitivity_points(
         &self,
@@ -595,6 +633,28 @@ impl<'a> Builder<'a> {
             out.push(point("friction_law", law.to_string(), overrides, seed));
         }
 
+        // Friction scatter along the travel (the motor's seeded `scatter`): 0, 1 %, 3 %.
+        if let Some(base_scatter) = motor_json.get("scatter").and_then(|v| v.as_f64()) {
+            let levels: &[Real] = if quick {
+                &[0.0, 0.03]
+            } else {
+                &[0.0, 0.01, 0.03]
+            };
+            for &level in levels {
+                let overrides = if (level - base_scatter).abs() < 1e-12 {
+                    vec![]
+                } else {
+                    vec![format!("{name}.motor.scatter={level}")]
+                };
+                out.push(point(
+                    "scatter",
+                    format!("scatter {} %", num(level * 100.0)),
+                    overrides,
+                    seed,
+                ));
+            }
+        }
+
         // Mode Q of both excited modes.
         let q = |mode: &str| {
             motor_json
@@ -632,11 +692,32 @@ impl<'a> Builder<'a> {
             }
         }
 
+        // Encoder resolution 0.1, 1, 10 nm (the paper's PIOne: 1 nm, Sec. IV).
+        let resolution = axis.encoder.resolution_m;
+        let resolutions: &[Real] = if quick {
+            &[1e-10, 1e-8]
+        } else {
+            &[1e-10, 1e-9, 1e-8]
+        };
+        for &r in resolutions {
+            let overrides = if (r - resolution).abs() < 1e-15 {
+                vec![]
+            } else {
+                vec![format!("{name}.encoder.resolution_m={r:e}")]
+            };
+            out.push(point(
+                "encoder",
+                format!("encoder {} nm", num(r * 1e9)),
+                overrides,
+                seed,
+            ));
+        }
+
         // Seed (friction scatter, encoder noise, whatever the stage seeds).
         let seeds: Vec<u64> = if quick {
             vec![seed + 1]
         } else {
-            vec![seed, seed + 1, seed + 2]
+            (0..5).map(|k| seed + k).collect()
         };
         for s in seeds {
             out.push(point("seed", format!("seed {s}"), vec![], s));
@@ -717,17 +798,27 @@ fn run_info(plan: &Plan, job: &Job) -> RunInfo {
 }
 
 /// The figure file names (the writer draws them under these names).
-pub(super) fn cv_figure(v: Real) -> String {
-    format!("cv_{}mm_s.png", num(v))
+pub(super) fn cv_figure(v: Real, tag: &str) -> String {
+    format!("cv_{}mm_s{tag}.png", num(v))
 }
-pub(super) fn sine_figure(a: Real) -> String {
-    format!("sine_{}mm.png", num(a))
+pub(super) fn sine_figure(a: Real, tag: &str) -> String {
+    format!("sine_{}mm{tag}.png", num(a))
 }
-pub(super) fn sine_zoom_figure(a: Real) -> String {
-    format!("sine_{}mm_reversal.png", num(a))
+pub(super) fn sine_zoom_figure(a: Real, tag: &str) -> String {
+    format!("sine_{}mm{tag}_reversal.png", num(a))
 }
-pub(super) fn noise_figure(v: Real) -> String {
-    format!("noise_spectrum_{}mm_s.png", num(v))
+pub(super) fn noise_figure(v: Real, tag: &str) -> String {
+    format!("noise_spectrum_{}mm_s{tag}.png", num(v))
+}
+
+/// The file-name tag of a moving axis: empty for the first (the single-axis names),
+/// `_<axis>` for the others.
+pub(super) fn axis_tag(plan: &Plan, axis: &str) -> String {
+    if axis == plan.axis {
+        String::new()
+    } else {
+        format!("_{axis}")
+    }
 }
 pub(super) fn force_figure(speed: &str, drive: Drive) -> String {
     format!("force_{speed}_{}.png", drive.as_str())
@@ -740,36 +831,55 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
     let mut cv_rows = Vec::new();
     for case in &ex.cv {
         let mut drives = Vec::new();
-        for (d, &j) in Drive::BOTH.iter().zip(&case.jobs) {
-            let out = &outputs[j];
+        let tag = axis_tag(plan, &case.axis);
+        for (k, d) in Drive::BOTH.iter().enumerate() {
+            let outs: Vec<&JobOutput> = case.jobs.iter().map(|p| &outputs[p[k]]).collect();
+            let first = outs[0];
+            let j = case.jobs[0][k];
+            let count = outs.len() as Real;
+            let max: Vec<Real> = outs.iter().map(|o| o.summary.max_abs_error_nm).collect();
+            let mean_max = max.iter().sum::<Real>() / count;
+            let omegas: Vec<Real> = outs
+                .iter()
+                .filter_map(|o| o.steady.stick_slip_rad_s)
+                .collect();
             let paper = paper_constant_velocity(case.velocity_mm_s, *d);
-            let (target, verdict) =
-                targets::constant_velocity_rule(*d, paper, out.summary.max_abs_error_nm);
+            let (target, verdict) = targets::constant_velocity_rule(*d, paper, mean_max);
             cv_rows.push(ConstantVelocityRow {
+                axis: case.axis.clone(),
                 velocity_mm_s: case.velocity_mm_s,
                 drive: *d,
-                max_abs_error_nm: out.summary.max_abs_error_nm,
-                rms_error_nm: out.summary.rms_error_nm,
+                seeds: case.seeds.clone(),
+                max_abs_error_nm: mean_max,
+                max_abs_error_nm_min: max.iter().copied().fold(Real::INFINITY, Real::min),
+                max_abs_error_nm_max: max.iter().copied().fold(0.0, Real::max),
+                rms_error_nm: outs.iter().map(|o| o.summary.rms_error_nm).sum::<Real>() / count,
                 paper_nm: paper.map(|p| p.0),
                 paper_relation: paper.map(|p| p.1.to_string()),
                 target,
                 verdict,
-                mean_velocity_mm_s: out.summary.mean_velocity_mm_s,
-                distance_nm: out.distance_m * 1e9,
-                velocity_ripple: out.summary.velocity_ripple,
-                stick_slip_rad_s: out.summary.stick_slip_rad_s,
-                figure: cv_figure(case.velocity_mm_s),
+                mean_velocity_mm_s: first.summary.mean_velocity_mm_s,
+                distance_nm: first.distance_m * 1e9,
+                velocity_ripple: first.summary.velocity_ripple,
+                stick_slip_rad_s: (!omegas.is_empty())
+                    .then(|| omegas.iter().sum::<Real>() / omegas.len() as Real),
+                stick_slip_periods: first.steady.periods,
+                friction_fundamental_rad_s: first.steady.friction_fundamental_rad_s,
+                spectrum_peak_rad_s: first.summary.dominant_rad_s,
+                steady_from_s: first.steady.from_s,
+                startup: first.startup,
+                figure: cv_figure(case.velocity_mm_s, &tag),
                 run: run_info(plan, &plan.jobs[j]),
             });
             drives.push(DriveTrace {
                 drive: *d,
-                trace: out.trace.clone(),
+                trace: first.trace.clone(),
             });
         }
         plots.constant_velocity.push(VelocityPlot {
             velocity_mm_s: case.velocity_mm_s,
-            settle_s: plan.jobs[case.jobs[0]].settle_s,
-            figure: cv_figure(case.velocity_mm_s),
+            settle_s: outputs[case.jobs[0][0]].steady.from_s,
+            figure: cv_figure(case.velocity_mm_s, &tag),
             drives,
         });
     }
@@ -777,10 +887,12 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
     let mut sine_rows = Vec::new();
     for s in &ex.sine {
         let mut drives = Vec::new();
+        let tag = axis_tag(plan, &s.axis);
         for (d, &j) in Drive::BOTH.iter().zip(&s.jobs) {
             let out = &outputs[j];
             let (rev, n) = out.reversal.unwrap_or_default();
             sine_rows.push(SineRow {
+                axis: s.axis.clone(),
                 amplitude_mm: s.case.amplitude_mm,
                 frequency_hz: s.case.frequency_hz,
                 peak_velocity_mm_s: s.case.peak_velocity_mm_s(),
@@ -791,7 +903,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 window_s: REVERSAL_WINDOW_S,
                 max_abs_error_nm: out.summary.max_abs_error_nm,
                 rms_error_nm: out.summary.rms_error_nm,
-                figure: sine_figure(s.case.amplitude_mm),
+                figure: sine_figure(s.case.amplitude_mm, &tag),
                 run: run_info(plan, &plan.jobs[j]),
             });
             drives.push(DriveTrace {
@@ -803,8 +915,8 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
             case: s.case,
             reversals_s: s.reversals_s.clone(),
             window_s: REVERSAL_WINDOW_S,
-            figure: sine_figure(s.case.amplitude_mm),
-            zoom_figure: sine_zoom_figure(s.case.amplitude_mm),
+            figure: sine_figure(s.case.amplitude_mm, &tag),
+            zoom_figure: sine_zoom_figure(s.case.amplitude_mm, &tag),
             drives,
         });
     }
@@ -812,9 +924,10 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
     let mut noise_rows = Vec::new();
     for n in &ex.noise {
         let mut drives = Vec::new();
+        let tag = axis_tag(plan, &n.axis);
         for (d, &j) in Drive::BOTH.iter().zip(&n.jobs) {
             let out = &outputs[j];
-            let forced = match (ex.eq15, out.summary.dominant_rad_s) {
+            let forced = match (ex.eq15, out.steady.stick_slip_rad_s) {
                 (Some(p), Some(w0)) => Some(forced_amplitude(
                     out.friction_variation_n,
                     p.lever_m,
@@ -826,22 +939,28 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 _ => None,
             };
             noise_rows.push(NoiseRow {
+                axis: n.axis.clone(),
                 velocity_mm_s: n.velocity_mm_s,
                 drive: *d,
                 noise_level_db: out.summary.noise_level_db,
                 dominant_rad_s: out.summary.dominant_rad_s,
+                stick_slip_rad_s: out.steady.stick_slip_rad_s,
+                friction_fundamental_rad_s: out.steady.friction_fundamental_rad_s,
+                steady_from_s: out.steady.from_s,
                 paper_dominant_rad_s: Some(n.paper_omega0),
                 forced_amplitude: forced,
                 max_abs_error_nm: out.summary.max_abs_error_nm,
                 wav_file: None,
                 wav_gain_full_scale_per_m_s: None,
-                figure: noise_figure(n.velocity_mm_s),
+                figure: noise_figure(n.velocity_mm_s, &tag),
                 run: run_info(plan, &plan.jobs[j]),
             });
             let spectrum = amplitude_spectrum_db(&out.signal_m_s, out.servo_rate_hz);
             drives.push((*d, out.signal_m_s.clone(), spectrum));
         }
         plots.noise.push(NoisePlot {
+            axis: n.axis.clone(),
+            figure: noise_figure(n.velocity_mm_s, &tag),
             velocity_mm_s: n.velocity_mm_s,
             sample_rate_hz: outputs[n.jobs[0]].servo_rate_hz,
             drives,
@@ -921,6 +1040,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 velocity_mm_s: v,
                 single_source_max_abs_error_nm: single,
                 dsdf_max_abs_error_nm: dsdf,
+                single_source_stick_slip_rad_s: outputs[a].steady.stick_slip_rad_s,
                 advantage: targets::ratio(single, dsdf),
                 meets_10x: targets::at_least_times(single, dsdf, 10.0),
             });
@@ -938,6 +1058,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
             stage: plan.stage.config.name.clone(),
             stage_file: plan.stage.file.clone(),
             axis: plan.axis.clone(),
+            axes: plan.axes.clone(),
             seed: plan.options.seed,
             quick: plan.options.quick,
             duration_scale: plan.options.duration_scale,
@@ -953,11 +1074,26 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 .map(|o| (o.simulated_s * o.servo_rate_hz).round() as u64)
                 .sum(),
             interrupted: outputs.iter().any(|o| o.interrupted),
+            fitted_met: 0,
+            fitted: 0,
+            predictions_held: 0,
+            predictions: 0,
             motor_figures: ex.motor_figures.clone(),
             wall_s,
             cpu_s: outputs.iter().map(|o| o.wall_s).sum(),
         },
     };
     results.targets = targets::evaluate(&results);
+    let count = |role: targets::Role, pass: bool| {
+        results
+            .targets
+            .iter()
+            .filter(|t| t.role == role && (t.pass || !pass))
+            .count()
+    };
+    results.meta.fitted = count(targets::Role::Fitted, false);
+    results.meta.fitted_met = count(targets::Role::Fitted, true);
+    results.meta.predictions = count(targets::Role::Predicted, false);
+    results.meta.predictions_held = count(targets::Role::Predicted, true);
     Reproduction { results, plots }
 }

@@ -6,7 +6,7 @@ use super::experiments::{
     CV_DURATION_FULL_S, NOISE_DURATION_FULL_S, RAMP_ACCELERATION_M_S2, REVERSAL_WINDOW_S,
     SETTLE_EXTRA_S, SINES,
 };
-use super::{Drive, Results, Verdict, num};
+use super::{Drive, Results, Verdict, num, steady};
 use resodrive_core::Real;
 use std::fmt::Write;
 
@@ -46,10 +46,17 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
     let _ = writeln!(md, "# Reproduction of the DSDF paper in simulation\n");
     let _ = writeln!(
         md,
-        "Stage **{}** (`{}`), axis `{}`, seed {}, {} mode{}. {} of {} decidable targets met.\n",
+        "Stage **{}** (`{}`), {} `{}`, seed {}, {} mode{}. {} of {} decidable targets met: \
+         **{} of {} predictions hold**; {} of {} fitted targets met (the controller was calibrated on the \
+         paper's single-source data only, `tools/fit_controller.py`; fitted targets are not evidence).\n",
         m.stage,
         m.stage_file,
-        m.axis,
+        if m.axes.len() > 1 { "axes" } else { "axis" },
+        if m.axes.is_empty() {
+            m.axis.clone()
+        } else {
+            m.axes.join("`, `")
+        },
         m.seed,
         if m.quick { "quick" } else { "full" },
         if m.duration_scale != 1.0 {
@@ -58,7 +65,11 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
             String::new()
         },
         met,
-        results.targets.len()
+        results.targets.len(),
+        m.predictions_held,
+        m.predictions,
+        m.fitted_met,
+        m.fitted
     );
     let _ = writeln!(
         md,
@@ -90,13 +101,14 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
     } else {
         let _ = writeln!(
             md,
-            "| target | paper | rule | simulation | verdict |\n|---|---|---|---|---|"
+            "| target | role | paper | rule | simulation | verdict |\n|---|---|---|---|---|---|"
         );
         for t in &results.targets {
             let _ = writeln!(
                 md,
-                "| `{}` | {} | {} | {} | {} |",
+                "| `{}` | {} | {} | {} | {} | {} |",
                 t.id,
+                t.role.as_str(),
                 t.paper,
                 t.rule,
                 t.simulation,
@@ -109,16 +121,19 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
     agreement_section(&mut md, results);
 
     if !results.constant_velocity.is_empty() {
-        let _ = writeln!(md, "## Constant velocity (Figs. 18–23)\n");
+        let _ = writeln!(md, "## Constant velocity (Figs. 18–23): the steady state\n");
+        let seeds = results.constant_velocity[0].seeds.len();
         let _ = writeln!(
             md,
-            "Ramp from rest at {} mm/s² to the velocity; the first v/a + {} ms are excluded (start-up). Error = command − encoder (1 nm encoder).\n",
+            "Ramp from rest at {} mm/s² to the velocity. Each run is measured from its own settle point: the later of {} s and {} stick-slip periods after the first stick→slip onset (module `steady`), to the end; the start-up before it is the next table. Errors are command − encoder, the mean over {seeds} seed{} with the smallest and largest seed's in brackets. ω0 is the steady stick→slip rate (mean over the seeds that stick-slip), beside the friction force's fundamental (its cross-check) and the vibrator spectrum's peak (which locks onto ω_n or a harmonic and is not ω0).\n",
             num(RAMP_ACCELERATION_M_S2 * 1e3),
-            num(SETTLE_EXTRA_S * 1e3)
+            num(steady::T_MIN_S),
+            num(steady::STEADY_PERIODS),
+            if seeds == 1 { "" } else { "s" }
         );
         let _ = writeln!(
             md,
-            "| mm/s | drive | max error nm | rms nm | paper | rule | verdict | mean mm/s | moved nm | ripple | stick-slip rad/s |\n|---|---|---|---|---|---|---|---|---|---|---|"
+            "| axis | mm/s | drive | max error nm [seeds] | rms nm | paper | rule | verdict | steady from s | periods | ω0 rad/s | friction fundamental rad/s | spectrum peak rad/s | mean mm/s | ripple |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for r in &results.constant_velocity {
             let paper = match (r.paper_nm, r.paper_relation.as_deref()) {
@@ -127,18 +142,44 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
             };
             let _ = writeln!(
                 md,
-                "| {} | {} | {:.1} | {:.1} | {} | {} | {} | {:.6} | {:.0} | {:.3} | {} |",
+                "| {} | {} | {} | {:.1} [{:.1}–{:.1}] | {:.1} | {} | {} | {} | {:.3} | {:.1} | {} | {} | {} | {:.6} | {:.3} |",
+                r.axis,
                 num(r.velocity_mm_s),
                 r.drive.label(),
                 r.max_abs_error_nm,
+                r.max_abs_error_nm_min,
+                r.max_abs_error_nm_max,
                 r.rms_error_nm,
                 paper,
                 r.target,
                 verdict(r.verdict),
+                r.steady_from_s,
+                r.stick_slip_periods,
+                opt(r.stick_slip_rad_s, 0),
+                opt(r.friction_fundamental_rad_s, 0),
+                opt(r.spectrum_peak_rad_s, 0),
                 r.mean_velocity_mm_s,
-                r.distance_nm,
                 r.velocity_ripple,
-                opt(r.stick_slip_rad_s, 0)
+            );
+        }
+        md.push('\n');
+        let _ = writeln!(md, "### Start-up (first seed)\n");
+        let _ = writeln!(
+            md,
+            "| axis | mm/s | drive | first breakaway s | peak error before the steady state nm | within 10 nm from s |\n|---|---|---|---|---|---|"
+        );
+        for r in &results.constant_velocity {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {:.1} | {} |",
+                r.axis,
+                num(r.velocity_mm_s),
+                r.drive.label(),
+                opt(r.startup.first_breakaway_s, 4),
+                r.startup.peak_error_nm,
+                r.startup
+                    .settled_within_10nm_s
+                    .map_or("never".into(), |t| format!("{t:.3}")),
             );
         }
         md.push('\n');
@@ -165,12 +206,13 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
         );
         let _ = writeln!(
             md,
-            "| amplitude mm | f Hz | peak mm/s | drive | reversal error nm | reversal rms nm | reversals | max error nm | rms nm |\n|---|---|---|---|---|---|---|---|---|"
+            "| axis | amplitude mm | f Hz | peak mm/s | drive | reversal error nm | reversal rms nm | reversals | max error nm | rms nm |\n|---|---|---|---|---|---|---|---|---|---|"
         );
         for r in &results.sine {
             let _ = writeln!(
                 md,
-                "| {} | {} | {:.2} | {} | {:.1} | {:.1} | {} | {:.1} | {:.1} |",
+                "| {} | {} | {} | {:.2} | {} | {:.1} | {:.1} | {} | {:.1} | {:.1} |",
+                r.axis,
                 num(r.amplitude_mm),
                 num(r.frequency_hz),
                 r.peak_velocity_mm_s,
@@ -204,20 +246,23 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
         let _ = writeln!(md, "## Noise (Sec. II-D)\n");
         let _ = writeln!(
             md,
-            "Level: A-weighted vibrator tip velocity θ̇·l/2, dB re 1 nm/s, 20 Hz – 10 kHz (the signal is sampled once per servo cycle, so content at and above 10 kHz, DSDF's servo-rate excitation included, is not in it). ω0: strongest peak 5–2000 Hz.\n"
+            "Level: A-weighted vibrator tip velocity θ̇·l/2, dB re 1 nm/s, 20 Hz – 10 kHz (the signal is sampled once per servo cycle, so content at and above 10 kHz, DSDF's servo-rate excitation included, is not in it). Both from the run's steady state. ω0: the stick→slip rate; beside it the friction force's fundamental and the spectrum's strongest peak 5–2000 Hz.\n"
         );
         let _ = writeln!(
             md,
-            "| mm/s | drive | level dB | ω0 rad/s | paper ω0 | F_a N | eq. 15 A rad | measured A rad | measured/eq. 15 |\n|---|---|---|---|---|---|---|---|---|"
+            "| axis | mm/s | drive | level dB | ω0 rad/s | friction fundamental rad/s | spectrum peak rad/s | paper ω0 | F_a N | eq. 15 A rad | measured A rad | measured/eq. 15 |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for r in &results.noise {
             let f = r.forced_amplitude.as_ref();
             let _ = writeln!(
                 md,
-                "| {} | {} | {:.1} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} |",
+                r.axis,
                 num(r.velocity_mm_s),
                 r.drive.label(),
                 r.noise_level_db,
+                opt(r.stick_slip_rad_s, 0),
+                opt(r.friction_fundamental_rad_s, 0),
                 opt(r.dominant_rad_s, 0),
                 r.paper_dominant_rad_s
                     .map_or("—".into(), |w| format!("≈ {w:.0}")),
@@ -236,7 +281,7 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
         md.push('\n');
         let _ = writeln!(
             md,
-            "Eq. 15: A = F_a (d − w/2) / (k_θ (1 − (ω0/ω_n)²)) with ω0 the run's dominant frequency, F_a the P99 − P1 spread of the servo-cycle mean tip friction force after settling (the paper's F_a is the difference between the static friction level and the lowest vibrator force, eq. 10), k_θ and ω_n from the motor figures below, and d − w/2 from the motor table; the measured A is half the P99 − P1 spread of the rocking angle. Eq. 15 has no damping and a sinusoidal forcing, so it is an order-of-magnitude check.\n"
+            "Eq. 15: A = F_a (d − w/2) / (k_θ (1 − (ω0/ω_n)²)) with ω0 the run's stick→slip rate, F_a the P99 − P1 spread of the servo-cycle mean tip friction force after settling (the paper's F_a is the difference between the static friction level and the lowest vibrator force, eq. 10), k_θ and ω_n from the motor figures below, and d − w/2 from the motor table; the measured A is half the P99 − P1 spread of the rocking angle. Eq. 15 has no damping and a sinusoidal forcing, so it is an order-of-magnitude check.\n"
         );
         let mut seen = Vec::new();
         for r in &results.noise {
@@ -302,21 +347,22 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
         let _ = writeln!(md, "## Sensitivity: the DSDF advantage over a spread\n");
         let _ = writeln!(
             md,
-            "Advantage = single-source max error / DSDF max error, on the constant-velocity runs; the issue's rule is ≥ 10.\n"
+            "Advantage = single-source steady max error / DSDF steady max error, on constant-velocity runs of one seed each; the issue's rule is ≥ 10 at ≥ 80 % of the points.\n"
         );
         let _ = writeln!(
             md,
-            "| parameter | point | mm/s | single-source nm | DSDF nm | advantage | ≥ 10× |\n|---|---|---|---|---|---|---|"
+            "| parameter | point | mm/s | single-source nm | single-source ω0 rad/s | DSDF nm | advantage | ≥ 10× |\n|---|---|---|---|---|---|---|---|"
         );
         for r in &results.sensitivity {
             let _ = writeln!(
                 md,
-                "| {} | {}{} | {} | {:.1} | {:.1} | {} | {} |",
+                "| {} | {}{} | {} | {:.1} | {} | {:.1} | {} | {} |",
                 r.parameter,
                 r.label,
                 if r.baseline { " (baseline)" } else { "" },
                 num(r.velocity_mm_s),
                 r.single_source_max_abs_error_nm,
+                opt(r.single_source_stick_slip_rad_s, 0),
                 r.dsdf_max_abs_error_nm,
                 opt(r.advantage, 2),
                 if r.meets_10x { "yes" } else { "no" }
@@ -356,6 +402,7 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
 fn agreement_section(md: &mut String, results: &Results) {
     let _ = writeln!(md, "## What agrees and what does not\n");
     let (pass, fail): (Vec<_>, Vec<_>) = results.targets.iter().partition(|t| t.pass);
+    let role = |t: &super::targets::Target| t.role.as_str();
     if pass.is_empty() {
         let _ = writeln!(md, "**Agrees:** none of the paper's targets is met.\n");
     } else {
@@ -366,7 +413,14 @@ fn agreement_section(md: &mut String, results: &Results) {
             results.targets.len()
         );
         for t in &pass {
-            let _ = writeln!(md, "- {}: {} (rule: {}).", t.paper, t.simulation, t.rule);
+            let _ = writeln!(
+                md,
+                "- [{}] {}: {} (rule: {}).",
+                role(t),
+                t.paper,
+                t.simulation,
+                t.rule
+            );
         }
         md.push('\n');
     }
@@ -382,8 +436,11 @@ fn agreement_section(md: &mut String, results: &Results) {
         for t in &fail {
             let _ = writeln!(
                 md,
-                "- {}: {} — misses (rule: {}).",
-                t.paper, t.simulation, t.rule
+                "- [{}] {}: {} — misses (rule: {}).",
+                role(t),
+                t.paper,
+                t.simulation,
+                t.rule
             );
         }
         md.push('\n');
@@ -396,17 +453,9 @@ fn agreement_section(md: &mut String, results: &Results) {
         .filter(|r| r.drive == Drive::SingleSource)
     {
         if let (Some(w), Some(p)) = (r.dominant_rad_s, r.paper_dominant_rad_s) {
-            let f = w / p;
-            let within = (0.5..=2.0).contains(&f);
             notes.push(format!(
-                "single-source ω0 at {} mm/s: {w:.0} rad/s against the paper's ≈ {p:.0} rad/s (×{f:.2}, {} a factor 2)",
+                "single-source vibrator spectrum peak at {} mm/s: {w:.0} rad/s (the paper's ω0 ≈ {p:.0} rad/s is compared with the stick→slip rate above; the spectrum peak sits near ω_n)",
                 num(r.velocity_mm_s),
-                if within { "within" } else { "outside" }
-            ));
-        } else if r.dominant_rad_s.is_none() {
-            notes.push(format!(
-                "single-source at {} mm/s: no dominant frequency (silent signal)",
-                num(r.velocity_mm_s)
             ));
         }
         if let Some(f) = &r.forced_amplitude
@@ -480,12 +529,12 @@ fn choices_section(md: &mut String, results: &Results, inputs: &ReportInputs<'_>
         .collect();
     let _ = writeln!(
         md,
-        "- Constant-velocity durations (full; quick runs a third): {}. The slowest run moves 2 µm (2000 encoder counts) in full mode, 0.67 µm in quick mode; the others span many stick-slip periods (the paper's ω0 ≈ 150–350 rad/s is a period of 18–42 ms).",
+        "- Constant-velocity durations (full; quick runs half): {}. After the settle point at least ten single-source stick-slip periods remain in full mode (the `periods` column counts them); five seeds in full mode, two in quick.",
         cv.join(", ")
     );
     let _ = writeln!(
         md,
-        "- Ramps accelerate at {} mm/s² (1 mm/s in 10 ms). Settle time excluded from the statistics: the acceleration phase plus {} ms (1000 servo cycles: start-up and integrator wind-up to breakaway), since the paper's figures show steady motion.",
+        "- Ramps accelerate at {} mm/s² (1 mm/s in 10 ms). The steady state starts at the later of the acceleration phase plus {} ms, 0.25 s, and five stick-slip periods after the first onset (the start-up is reported apart), since the paper's figures show steady motion.",
         num(RAMP_ACCELERATION_M_S2 * 1e3),
         num(SETTLE_EXTRA_S * 1e3)
     );
@@ -513,7 +562,7 @@ fn choices_section(md: &mut String, results: &Results, inputs: &ReportInputs<'_>
     );
     let _ = writeln!(
         md,
-        "- Noise runs: {} s full (0.5 Hz spectral resolution; ω0 ≈ 150 rad/s is 24 Hz), a third in quick mode. WAV files: the 0.2 mm/s vibrator signal of both drives, linearly resampled to 48 kHz, with one gain for both (the louder file peaks at −1 dBFS), so loudness compares.",
+        "- Noise runs: {} s full (0.5 Hz spectral resolution; ω0 ≈ 150 rad/s is 24 Hz), half in quick mode. WAV files: the 0.2 mm/s vibrator signal of both drives, linearly resampled to 48 kHz, with one gain for both (the louder file peaks at −1 dBFS), so loudness compares.",
         num(NOISE_DURATION_FULL_S)
     );
     let _ = writeln!(
@@ -522,7 +571,7 @@ fn choices_section(md: &mut String, results: &Results, inputs: &ReportInputs<'_>
     );
     let _ = writeln!(
         md,
-        "- Sensitivity: μs 0.25–0.35 (MODEL.md §2, alumina on alumina); carriage mass ×0.5 and ×2; friction laws Coulomb, Stribeck (v_s = 1 mm/s, δ = 2: Canudas de Wit 1995, Table I) and LuGre (σ0 = 1e7 N/m, DESIGN.md's stage example; σ1 = 2√(σ0 m), the bristle on the moving mass critically damped; v_s = 1 mm/s), each with the stage's μs and μd; mode Q ×0, ×1, ×2 of the stage's (50 and 100 when the stage's modes are ideal: 50 is two servo cycles of envelope time constant); seeds base, +1, +2. Quick mode drops the stage's own value from each group (it is the baseline row) and two seeds.\n"
+        "- Sensitivity: μs 0.25–0.35 (MODEL.md §2, alumina on alumina); carriage mass ×0.5 and ×2; friction laws Coulomb, Stribeck (v_s = 1 mm/s, δ = 2: Canudas de Wit 1995, Table I) and LuGre (σ0 = 1e7 N/m, DESIGN.md's stage example; σ1 = 2√(σ0 m), the bristle on the moving mass critically damped; v_s = 1 mm/s), each with the stage's μs and μd; friction scatter 0, 1 and 3 % (the motor's seeded `scatter`); mode Q ×0, ×1, ×2 of the stage's (50 and 100 when the stage's modes are ideal: 50 is two servo cycles of envelope time constant); encoder 0.1, 1 and 10 nm; seeds base to base + 4. Quick mode drops the stage's own value from each group (it is the baseline row), the Coulomb row and all seeds but base + 1.\n"
     );
 
     if !results.meta.motor_figures.is_empty() {

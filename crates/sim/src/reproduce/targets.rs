@@ -1,18 +1,54 @@
 //! The targets (the paper's measurements, MODEL.md §7) as rules over the rows of
 //! [`super::Results`]. A target is decided only when its rows were run.
 //!
-//! | target | rule |
-//! |---|---|
-//! | DSDF at 0.001, 0.025, 0.1, 1 mm/s | max error < 10 nm |
-//! | single-source ≈ 20 nm at 0.001, ≈ 500 nm at 0.025 mm/s | within a factor 3: p/3 ≤ e ≤ 3p |
-//! | single-source > 1000 nm at 0.1 mm/s | within a factor 3 of "> 1000": e ≥ 1000/3 nm |
-//! | single-source against DSDF at 0.025, 0.1 mm/s | e_single ≥ 10 × e_DSDF |
-//! | sine reversal error, 1 mm and 0.1 mm | e_single ≥ 5 × e_DSDF (needs ≥ 1 reversal in both) |
-//! | noise at 0.2 and 0.6 mm/s | L_single − L_DSDF ≥ 20 dB |
+//! Every error is the steady-state one (mean over the seeds for constant velocity). A target
+//! is `fitted` when the controller was calibrated on its data (the paper's single-source
+//! numbers, `tools/fit_controller.py`) and `predicted` otherwise: only predictions are
+//! evidence.
+//!
+//! | target | role | rule |
+//! |---|---|---|
+//! | single-source ≈ 20 nm at 0.001, ≈ 500 nm at 0.025 mm/s | fitted | within a factor 3: p/3 ≤ e ≤ 3p |
+//! | single-source > 1000 nm at 0.1 mm/s | fitted | within a factor 3 of "> 1000": e ≥ 1000/3 nm |
+//! | single-source ω0 ≈ 150, ≈ 350 rad/s at 0.2, 0.6 mm/s | fitted | within a factor 1.5 |
+//! | DSDF at 0.001, 0.025, 0.1, 1 mm/s | predicted | max error < 10 nm |
+//! | single-source against DSDF at 0.025, 0.1 mm/s | predicted | e_single ≥ 10 × e_DSDF |
+//! | sine reversal error, 1 mm and 0.1 mm | predicted | e_single ≥ 5 × e_DSDF (needs ≥ 1 reversal in both) |
+//! | noise at 0.2 and 0.6 mm/s | predicted | L_single − L_DSDF ≥ 20 dB |
+//! | the advantage over the sensitivity spread | predicted | ≥ 10× at ≥ 80 % of its points |
+//!
+//! On a stage of several axes each axis is judged on its own rows; the first axis keeps the
+//! plain ids, the others' ids end in `_on_<axis>`.
 
 use super::{Drive, Numbers, Results, Verdict, num};
 use resodrive_core::Real;
 use serde::{Deserialize, Serialize};
+
+/// Whether the controller was fitted to a target's data.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// The gains were calibrated on this number (single-source data): not evidence.
+    Fitted,
+    /// Nothing was tuned on it: a prediction.
+    Predicted,
+}
+
+impl Role {
+    /// `fitted` or `predicted`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Role::Fitted => "fitted",
+            Role::Predicted => "predicted",
+        }
+    }
+}
+
+/// The ratio by which ω0 may miss the paper's and still count as matched (fitted targets).
+pub const OMEGA0_FACTOR: Real = 1.5;
+
+/// The share of the sensitivity points at which the advantage must be ≥ 10×.
+pub const SENSITIVITY_SHARE: Real = 0.8;
 
 /// One target, decided.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -20,6 +56,10 @@ use serde::{Deserialize, Serialize};
 pub struct Target {
     /// Stable identifier (`dsdf_below_10nm_at_0.025mm_s`).
     pub id: String,
+    /// The axis whose rows decide it.
+    pub axis: String,
+    /// `fitted` or `predicted`.
+    pub role: Role,
     /// What the paper reports, for people.
     pub paper: String,
     /// The rule, for people.
@@ -77,7 +117,10 @@ fn numbers(pairs: &[(&str, Real)]) -> Numbers {
     pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect()
 }
 
+#[allow(clippy::too_many_arguments)]
 fn target(
+    axis: &str,
+    role: Role,
     id: String,
     paper: String,
     rule: String,
@@ -87,6 +130,8 @@ fn target(
 ) -> Target {
     Target {
         id,
+        axis: axis.to_string(),
+        role,
         paper,
         rule,
         simulation,
@@ -96,19 +141,82 @@ fn target(
     }
 }
 
-/// Every target the rows of `results` can decide, in the order.
+/// Every target the rows of `results` can decide, in the order, axis by axis.
 pub fn evaluate(results: &Results) -> Vec<Target> {
     let mut out = Vec::new();
+    let mut axes = results.meta.axes.clone();
+    if axes.is_empty() {
+        axes.push(results.meta.axis.clone());
+    }
+    for axis in &axes {
+        let first = *axis == results.meta.axis;
+        let start = out.len();
+        evaluate_axis(results, axis, &mut out);
+        if !first {
+            for t in &mut out[start..] {
+                t.id = format!("{}_on_{axis}", t.id);
+            }
+        }
+    }
+    if let Some(t) = sensitivity_target(results) {
+        out.push(t);
+    }
+    out
+}
+
+/// The advantage ≥ 10× at ≥ 80 % of the sensitivity points (every velocity of every point).
+fn sensitivity_target(results: &Results) -> Option<Target> {
+    let rows = &results.sensitivity;
+    if rows.is_empty() {
+        return None;
+    }
+    let held = rows.iter().filter(|r| r.meets_10x).count();
+    let share = held as Real / rows.len() as Real;
+    let failing: Vec<String> = rows
+        .iter()
+        .filter(|r| !r.meets_10x)
+        .map(|r| format!("{} at {} mm/s", r.label, num(r.velocity_mm_s)))
+        .collect();
+    Some(target(
+        &results.meta.axis,
+        Role::Predicted,
+        "dsdf_advantage_10x_at_80pct_of_the_spread".into(),
+        "the DSDF advantage is a property of the drive, not of one parameter set".into(),
+        format!(
+            "single-source ≥ 10 × DSDF at ≥ {:.0} % of the sensitivity points",
+            SENSITIVITY_SHARE * 100.0
+        ),
+        format!(
+            "{held} of {} points ({:.0} %){}",
+            rows.len(),
+            share * 100.0,
+            if failing.is_empty() {
+                String::new()
+            } else {
+                format!("; below 10×: {}", failing.join(", "))
+            }
+        ),
+        share >= SENSITIVITY_SHARE,
+        numbers(&[
+            ("points", rows.len() as Real),
+            ("points_at_10x", held as Real),
+            ("share", share),
+        ]),
+    ))
+}
+
+fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
     let cv = |v: Real, d: Drive| {
         results
             .constant_velocity
             .iter()
-            .find(|r| r.velocity_mm_s == v && r.drive == d)
+            .find(|r| r.axis == axis && r.velocity_mm_s == v && r.drive == d)
     };
     let velocities: Vec<Real> = {
         let mut v: Vec<Real> = results
             .constant_velocity
             .iter()
+            .filter(|r| r.axis == axis)
             .map(|r| r.velocity_mm_s)
             .collect();
         v.dedup();
@@ -117,6 +225,8 @@ pub fn evaluate(results: &Results) -> Vec<Target> {
     for &v in &velocities {
         if let Some(r) = cv(v, Drive::Dsdf) {
             out.push(target(
+                axis,
+                Role::Predicted,
                 format!("dsdf_below_10nm_at_{}mm_s", num(v)),
                 format!("DSDF < 10 nm at {} mm/s", num(v)),
                 "DSDF max error < 10 nm".into(),
@@ -133,6 +243,8 @@ pub fn evaluate(results: &Results) -> Vec<Target> {
             let (rule, verdict) =
                 constant_velocity_rule(Drive::SingleSource, Some((p, rel)), r.max_abs_error_nm);
             out.push(target(
+                axis,
+                Role::Fitted,
                 format!("single_source_matches_paper_at_{}mm_s", num(v)),
                 format!("single-source {rel} {} nm at {} mm/s", num(p), num(v)),
                 format!("single-source max error {rule}"),
@@ -156,6 +268,8 @@ pub fn evaluate(results: &Results) -> Vec<Target> {
                 n.insert("ratio".into(), r);
             }
             out.push(target(
+                axis,
+                Role::Predicted,
                 format!("single_source_10x_worse_at_{}mm_s", num(v)),
                 format!(
                     "single-source one to two orders of magnitude worse than DSDF at {} mm/s",
@@ -173,14 +287,19 @@ pub fn evaluate(results: &Results) -> Vec<Target> {
             ));
         }
     }
-    let mut amplitudes: Vec<Real> = results.sine.iter().map(|r| r.amplitude_mm).collect();
+    let mut amplitudes: Vec<Real> = results
+        .sine
+        .iter()
+        .filter(|r| r.axis == axis)
+        .map(|r| r.amplitude_mm)
+        .collect();
     amplitudes.dedup();
     for a in amplitudes {
         let row = |d: Drive| {
             results
                 .sine
                 .iter()
-                .find(|r| r.amplitude_mm == a && r.drive == d)
+                .find(|r| r.axis == axis && r.amplitude_mm == a && r.drive == d)
         };
         if let (Some(s), Some(d)) = (row(Drive::SingleSource), row(Drive::Dsdf))
             && s.reversals > 0
@@ -195,6 +314,8 @@ pub fn evaluate(results: &Results) -> Vec<Target> {
                 n.insert("ratio".into(), r);
             }
             out.push(target(
+                axis,
+                Role::Predicted,
                 format!("sine_reversal_5x_smaller_with_dsdf_at_{}mm", num(a)),
                 format!(
                     "{} mm sine: single-source discontinuous at each reversal, DSDF continuous",
@@ -212,18 +333,60 @@ pub fn evaluate(results: &Results) -> Vec<Target> {
             ));
         }
     }
-    let mut noise_v: Vec<Real> = results.noise.iter().map(|r| r.velocity_mm_s).collect();
+    let mut noise_v: Vec<Real> = results
+        .noise
+        .iter()
+        .filter(|r| r.axis == axis)
+        .map(|r| r.velocity_mm_s)
+        .collect();
     noise_v.dedup();
+    let noise_row = |v: Real, d: Drive| {
+        results
+            .noise
+            .iter()
+            .find(|r| r.axis == axis && r.velocity_mm_s == v && r.drive == d)
+    };
+    // ω0 first: fitted.
+    for &v in &noise_v {
+        if let Some(s) = noise_row(v, Drive::SingleSource)
+            && let Some(p) = s.paper_dominant_rad_s
+        {
+            let w = s.stick_slip_rad_s.unwrap_or(0.0);
+            let pass = w >= p / OMEGA0_FACTOR && w <= p * OMEGA0_FACTOR;
+            let mut n = numbers(&[("paper_rad_s", p)]);
+            if let Some(w) = s.stick_slip_rad_s {
+                n.insert("single_source_stick_slip_rad_s".into(), w);
+            }
+            if let Some(f) = s.friction_fundamental_rad_s {
+                n.insert("single_source_friction_fundamental_rad_s".into(), f);
+            }
+            out.push(target(
+                axis,
+                Role::Fitted,
+                format!("single_source_omega0_at_{}mm_s", num(v)),
+                format!("ω0 ≈ {p:.0} rad/s at {} mm/s (Sec. II-D)", num(v)),
+                format!(
+                    "single-source stick→slip rate within a factor {OMEGA0_FACTOR} of {p:.0} rad/s"
+                ),
+                s.stick_slip_rad_s.map_or("no stick-slip".into(), |w| {
+                    format!(
+                        "{w:.0} rad/s (friction fundamental {})",
+                        s.friction_fundamental_rad_s
+                            .map_or("—".into(), |f| format!("{f:.0} rad/s"))
+                    )
+                }),
+                pass,
+                n,
+            ));
+        }
+    }
     for v in noise_v {
-        let row = |d: Drive| {
-            results
-                .noise
-                .iter()
-                .find(|r| r.velocity_mm_s == v && r.drive == d)
-        };
+        let row = |d: Drive| noise_row(v, d);
         if let (Some(s), Some(d)) = (row(Drive::SingleSource), row(Drive::Dsdf)) {
             let diff = s.noise_level_db - d.noise_level_db;
             out.push(target(
+                axis,
+                Role::Predicted,
                 format!("single_source_20db_louder_at_{}mm_s", num(v)),
                 format!(
                     "single-source audibly noisy at {} mm/s, DSDF silent",
@@ -243,5 +406,4 @@ pub fn evaluate(results: &Results) -> Vec<Target> {
             ));
         }
     }
-    out
 }

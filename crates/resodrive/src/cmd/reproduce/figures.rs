@@ -99,14 +99,7 @@ pub fn draw_all(dir: &Path, r: &Reproduction) -> Vec<String> {
         }
     }
     for p in &r.plots.noise {
-        let name = r
-            .results
-            .noise
-            .iter()
-            .find(|row| row.velocity_mm_s == p.velocity_mm_s)
-            .map(|row| row.figure.clone())
-            .unwrap_or_else(|| format!("noise_spectrum_{}mm_s.png", num(p.velocity_mm_s)));
-        keep(figure!(dir, &name, (1200, 700), draw_noise, p));
+        keep(figure!(dir, &p.figure, (1200, 700), draw_noise, p));
     }
     for p in &r.plots.force {
         keep(figure!(dir, &p.figure, (1200, 800), draw_force, p));
