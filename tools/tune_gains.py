@@ -1,4 +1,8 @@
-"""Joint gain grid for both drives (how stages/piline-single-axis.toml's gains were chosen).
+"""Joint gain grid for both drives: the first reproduction's tuning, kept for comparison.
+
+Superseded: its objective mixes both drives' errors, so DSDF numbers tuned with it are not
+predictions. The preset's gains now come from tools/fit_controller.py, which fits on the
+paper's single-source data only (docs/reproduction.md).
 
 Usage: python3 tools/tune_gains.py ["--set k=v ..." physics overrides] [gains-json]
 Needs `cargo build --release -p resodrive`. Grid axes come from KP, KD, KI, VR env vars.

@@ -382,6 +382,12 @@ pub struct ForcePlot {
     pub figure: String,
     /// Servo period [s] (cycle boundaries are drawn).
     pub servo_period_s: Real,
+    /// The carrier f1 of the drive [Hz], when the drive table gives one.
+    pub carrier_hz: Option<Real>,
+    /// Whether the motor reads the contact carrier-averaged (`normal_load = "averaged"`):
+    /// its substep forces are then carrier means, and the figure draws the pulses beneath
+    /// them from the envelope.
+    pub carrier_averaged: bool,
     /// The substeps, times relative to the window start in `t_s`.
     pub frames: Vec<SubstepFrame>,
 }

@@ -144,6 +144,14 @@ fn rule_holds(id: &str, n: &Value) -> bool {
         g("single_source_reversal_error_nm") >= 5.0 * g("dsdf_reversal_error_nm")
     } else if id.starts_with("single_source_20db_louder") {
         g("single_source_noise_level_db") - g("dsdf_noise_level_db") >= 20.0
+    } else if id.starts_with("single_source_omega0") {
+        // ω0 ≈ the paper's, within a factor 1.5; no stick-slip misses.
+        n.get("single_source_stick_slip_rad_s").is_some() && {
+            let (w, p) = (g("single_source_stick_slip_rad_s"), g("paper_rad_s"));
+            w >= p / 1.5 && w <= 1.5 * p
+        }
+    } else if id.starts_with("dsdf_advantage_10x") {
+        g("points_at_10x") >= 0.8 * g("points")
     } else {
         panic!("unknown target {id}")
     }
@@ -449,7 +457,7 @@ fn the_report_states_what_the_results_say() {
         for t in targets {
             let listed_in = |part: &str| {
                 part.lines()
-                    .any(|l| l.starts_with(&format!("- {}:", t.paper)))
+                    .any(|l| l.starts_with(&format!("- [{}] {}:", t.role.as_str(), t.paper)))
             };
             assert_eq!(listed_in(agrees), t.pass, "{}", t.id);
             assert_eq!(listed_in(disagrees), !t.pass, "{}", t.id);
@@ -472,4 +480,135 @@ fn the_same_seed_gives_the_same_results() {
     let text =
         |r: &Reproduction| serde_json::to_string(&r.results.without_wall_clock()).expect("json");
     assert_eq!(text(&a.1), text(&b.1));
+}
+
+#[test]
+fn fitted_targets_are_the_single_source_data_and_the_rest_are_predictions() {
+    for (_, r) in [short(), sines()] {
+        let res = &r.results;
+        for t in &res.targets {
+            let fitted = t.id.starts_with("single_source_matches_paper")
+                || t.id.starts_with("single_source_omega0");
+            assert_eq!(
+                t.role,
+                if fitted {
+                    reproduce::targets::Role::Fitted
+                } else {
+                    reproduce::targets::Role::Predicted
+                },
+                "{}",
+                t.id
+            );
+        }
+        let count = |role, pass: bool| {
+            res.targets
+                .iter()
+                .filter(|t| t.role == role && (t.pass || !pass))
+                .count()
+        };
+        use reproduce::targets::Role::{Fitted, Predicted};
+        assert_eq!(res.meta.fitted, count(Fitted, false));
+        assert_eq!(res.meta.fitted_met, count(Fitted, true));
+        assert_eq!(res.meta.predictions, count(Predicted, false));
+        assert_eq!(res.meta.predictions_held, count(Predicted, true));
+        assert_eq!(res.meta.fitted + res.meta.predictions, res.targets.len());
+    }
+    // The ω0 targets and the spread's target are decided when their runs are there.
+    let ids: Vec<&str> = short()
+        .1
+        .results
+        .targets
+        .iter()
+        .map(|t| t.id.as_str())
+        .collect();
+    for id in [
+        "single_source_omega0_at_0.2mm_s",
+        "single_source_omega0_at_0.6mm_s",
+        "dsdf_advantage_10x_at_80pct_of_the_spread",
+    ] {
+        assert!(ids.contains(&id), "{ids:?}");
+    }
+}
+
+#[test]
+fn constant_velocity_rows_are_steady_state_means_over_the_seeds() {
+    let (plan, r) = short();
+    let seeds = reproduce::cv_seeds(plan.options.seed, plan.options.quick);
+    assert!(seeds.len() >= 2, "quick mode runs several seeds");
+    for row in &r.results.constant_velocity {
+        assert_eq!(row.seeds, seeds);
+        assert!(
+            row.max_abs_error_nm_min <= row.max_abs_error_nm
+                && row.max_abs_error_nm <= row.max_abs_error_nm_max,
+            "{row:?}"
+        );
+        // The steady state starts after the experiment's own settle time and leaves at
+        // least a fifth of the run.
+        assert!(row.steady_from_s + 1e-12 >= row.run.settle_s.min(0.8 * row.run.duration_s));
+        assert!(row.steady_from_s <= 0.8 * row.run.duration_s + 1e-9);
+        // The start-up's peak is before the steady state, and the error entering it is
+        // part of neither statistic twice: a settled run's error stays within 10 nm.
+        if let Some(t) = row.startup.settled_within_10nm_s {
+            if t <= row.steady_from_s {
+                assert!(row.max_abs_error_nm_max <= 10.0 + 1e-9, "{row:?}");
+            }
+        }
+    }
+    // The sensitivity baseline is the first seed's constant-velocity run.
+    for s in r.results.sensitivity.iter().filter(|s| s.baseline) {
+        let cv = |d| {
+            r.results
+                .constant_velocity
+                .iter()
+                .find(|c| c.velocity_mm_s == s.velocity_mm_s && c.drive == d)
+                .expect("cv row")
+        };
+        let single = cv(reproduce::Drive::SingleSource);
+        assert!(
+            single.max_abs_error_nm_min <= s.single_source_max_abs_error_nm
+                && s.single_source_max_abs_error_nm <= single.max_abs_error_nm_max
+        );
+    }
+}
+
+#[test]
+fn a_stage_of_two_axes_runs_each_axis_in_turn() {
+    resodrive::link_plugins();
+    let mut options = Options::new(common::workspace_root().join("stages/u781-xy.toml"));
+    options.quick = true;
+    options.only = vec![ExperimentKind::ConstantVelocity];
+    options.duration_scale = 0.1;
+    let plan = reproduce::plan(&options).expect("the XY preset plans");
+    assert_eq!(plan.axes.len(), 2);
+    for job in &plan.jobs {
+        // The moving axis is the one whose trajectory is set; the drive changes on both.
+        for a in &plan.axes {
+            assert!(
+                job.overrides
+                    .iter()
+                    .any(|o| o.starts_with(&format!("{a}.drive.type=")))
+            );
+        }
+    }
+    let r = reproduce::execute(&plan, &|_, _| {}, &AtomicBool::new(false));
+    let res = &r.results;
+    for a in &plan.axes {
+        let rows = res
+            .constant_velocity
+            .iter()
+            .filter(|c| &c.axis == a)
+            .count();
+        assert_eq!(rows, 2 * reproduce::CV_VELOCITIES_MM_S.len(), "axis {a}");
+    }
+    let second = &plan.axes[1];
+    let suffix = format!("_on_{second}");
+    let on_second: Vec<_> = res.targets.iter().filter(|t| &t.axis == second).collect();
+    assert!(!on_second.is_empty());
+    assert!(on_second.iter().all(|t| t.id.ends_with(&suffix)));
+    assert!(
+        res.targets
+            .iter()
+            .filter(|t| t.axis == plan.axis)
+            .all(|t| !t.id.contains("_on_"))
+    );
 }

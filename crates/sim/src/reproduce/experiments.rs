@@ -1015,7 +1015,19 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 figure: force_figure(f.speed, *d),
                 run: run_info(plan, job),
             });
+            let axis_json = job
+                .stage()
+                .axes
+                .iter()
+                .find(|a| a.name == job.axis)
+                .and_then(|a| serde_json::to_value(a).ok())
+                .unwrap_or_default();
             plots.force.push(ForcePlot {
+                carrier_hz: axis_json.pointer("/drive/f1_hz").and_then(|v| v.as_f64()),
+                carrier_averaged: axis_json
+                    .pointer("/motor/normal_load")
+                    .and_then(|v| v.as_str())
+                    == Some("averaged"),
                 velocity_mm_s: f.velocity_mm_s,
                 speed: f.speed.to_string(),
                 drive: *d,

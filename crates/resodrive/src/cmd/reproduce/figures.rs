@@ -448,15 +448,38 @@ where
     let t: Vec<Real> = p.frames.iter().map(|f| f.t_s * 1e6).collect();
     let (t0, t1) = range(t.iter().copied());
     let series: [(&str, RGBColor, Field); 3] = [
-        ("drive force F_acx [N]", RGBColor(200, 60, 40), |f| {
-            f.drive_force_n
-        }),
+        (
+            "drive force F_acx (averaged reading: carrier mean) [N]",
+            RGBColor(200, 60, 40),
+            |f| f.drive_force_n,
+        ),
         ("tip friction [N]", RGBColor(30, 90, 200), |f| f.friction_n),
         ("normal load N [N]", RGBColor(0, 140, 0), |f| {
             f.normal_load_n
         }),
     ];
-    let (lo, hi) = range(series.iter().flat_map(|(_, _, g)| p.frames.iter().map(g)));
+    // In the averaged reading the substep force is the carrier mean E/π of the rectified
+    // push; the pulses under it are E·max(0, sin 2πf1t): their heights are the model's, their
+    // timing follows f1 alone (the DSDF carrier's phase drift against f1 is not kept).
+    let pulses: Option<Vec<(Real, Real)>> = match (p.carrier_averaged, p.carrier_hz) {
+        (true, Some(f1)) => Some(
+            p.frames
+                .iter()
+                .map(|fr| {
+                    let e = std::f64::consts::PI * fr.drive_force_n.abs();
+                    let phase = (std::f64::consts::TAU * f1 * fr.t_s).sin();
+                    (fr.t_s * 1e6, fr.drive_force_n.signum() * e * phase.max(0.0))
+                })
+                .collect(),
+        ),
+        _ => None,
+    };
+    let (lo, hi) = range(
+        series
+            .iter()
+            .flat_map(|(_, _, g)| p.frames.iter().map(g))
+            .chain(pulses.iter().flatten().map(|(_, y)| *y)),
+    );
     let mut chart = ChartBuilder::on(&top)
         .caption(
             format!(
@@ -477,6 +500,13 @@ where
         .y_desc("force [N]")
         .label_style((FAMILY, 14))
         .draw()?;
+    if let Some(pulses) = &pulses {
+        let c = RGBColor(240, 170, 150);
+        chart
+            .draw_series(LineSeries::new(pulses.iter().copied(), c))?
+            .label("carrier pulses E·max(0, sin 2πf1t) under the averaged push [N]")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+    }
     for (name, c, g) in series {
         chart
             .draw_series(LineSeries::new(
