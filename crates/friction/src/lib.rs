@@ -13,7 +13,6 @@ mod coulomb;
 mod dahl;
 mod gms;
 pub mod lab;
-pub mod load;
 mod lugre;
 mod stribeck;
 

@@ -10,10 +10,17 @@
 pub use resodrive_control as control;
 pub use resodrive_core as core;
 pub use resodrive_drive as drive;
-pub use resodrive_friction as friction;
 pub use resodrive_motor as motor;
 pub use resodrive_record as record;
 pub use resodrive_sim as sim;
+pub use resodrive_stage as stage;
+
+/// The friction laws (`resodrive-friction`), with their file loader (`load`, from
+/// `resodrive-stage`) where it used to be.
+pub mod friction {
+    pub use resodrive_friction::*;
+    pub use resodrive_stage::friction as load;
+}
 
 /// The drive-scheme plugins linked into this build.
 pub mod plugins {

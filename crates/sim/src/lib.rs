@@ -19,5 +19,8 @@ pub mod experiment;
 pub mod metrics;
 pub mod reproduce;
 pub mod stack;
-pub mod stage;
 pub mod trajectory;
+
+/// The stage schema and loader, now the `resodrive-stage` crate (re-exported here so
+/// `resodrive_sim::stage::…` paths keep working).
+pub use resodrive_stage as stage;

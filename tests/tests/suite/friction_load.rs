@@ -1,22 +1,20 @@
 //! Loading law tables and traces: bad input names the file, the line and the key; an
 //! unknown `type` lists the registered laws; every example law file loads.
-use resodrive::core::Error;
-use resodrive::friction::load::{law_from_toml, trace_from_csv};
+use resodrive::stage::friction::{law_from_toml, trace_from_csv};
 
 const LUGRE: &str = "type = \"lugre\"\nmu_static = 1.5\nmu_dynamic = 1\nsigma0_n_per_m = 1e5\nsigma1_n_s_per_m = 316\nstribeck_velocity_m_s = 1e-3\n";
 
 fn law_error(text: &str) -> String {
     match law_from_toml(text, "law.toml") {
-        Err(Error::Input(m)) => m,
-        Err(other) => panic!("expected an input error, got {other:?}"),
+        Err(e) => e.to_string(),
         Ok(law) => panic!("expected an error, got {law:?}"),
     }
 }
 
 fn trace_error(text: &str, column: &str) -> String {
     match trace_from_csv(text, "in.csv", column) {
-        Err(Error::Input(m)) => m,
-        other => panic!("expected an input error, got {other:?}"),
+        Err(e) => e.to_string(),
+        Ok(points) => panic!("expected an error, got {points:?}"),
     }
 }
 
@@ -43,13 +41,16 @@ fn every_example_law_file_loads() {
 #[test]
 fn unknown_type_lists_the_registered_laws() {
     let m = law_error("type = \"lugrex\"\nmu_static = 1\n");
-    assert!(m.starts_with("law.toml:1:8:"), "{m}");
+    assert!(
+        m.starts_with("law.toml:1:1: type: unknown variant `lugrex`"),
+        "{m}"
+    );
     for name in ["coulomb", "stribeck", "lugre", "dahl", "gms"] {
         assert!(m.contains(&format!("`{name}`")), "{m}");
     }
     let m = law_error("mu_static = 1\n");
     assert!(
-        m.contains("missing field `type`") && m.contains("lugre"),
+        m.contains("type: missing field `type`") && m.contains("(allowed: `coulomb`"),
         "{m}"
     );
 }
@@ -58,7 +59,7 @@ fn unknown_type_lists_the_registered_laws() {
 fn missing_and_unknown_keys_name_themselves() {
     let m = law_error(&LUGRE.replace("sigma1_n_s_per_m = 316\n", ""));
     assert!(
-        m.contains("missing field `sigma1_n_s_per_m`") && m.contains("type = \"lugre\""),
+        m.starts_with("law.toml:1:1: sigma1_n_s_per_m: missing field `sigma1_n_s_per_m`"),
         "{m}"
     );
     let m = law_error(&format!("{LUGRE}sigma3_n_s_per_m = 2\n"));
@@ -111,7 +112,7 @@ fn bad_values_name_their_key() {
         "type = \"gms\"\nmu_static = 1.5\nmu_dynamic = 1\nstribeck_velocity_m_s = 1e-3\nelement_stiffness_n_per_m = [1e4, -1]\nelement_capacity_fractions = [0.5, 0.5]\nattraction_velocity_m_s = 1e-3\n",
     );
     assert!(
-        m.starts_with("law.toml:5:1:") && m.contains("element_stiffness_n_per_m[1]"),
+        m.starts_with("law.toml:5:35: element_stiffness_n_per_m[1]: "),
         "{m}"
     );
 }
@@ -119,13 +120,16 @@ fn bad_values_name_their_key() {
 #[test]
 fn bad_traces_name_the_file_and_line() {
     let m = trace_error("t_s,v_m_s\n0,1\n1,x\n", "v_m_s");
-    assert_eq!(m, "in.csv:3: column `v_m_s`: malformed number `x`");
+    assert_eq!(m, "in.csv:3:3: v_m_s: malformed number `x`");
     let m = trace_error("t_s,v\n0,1\n", "v_m_s");
-    assert!(m.starts_with("in.csv:1: missing column `v_m_s`"), "{m}");
+    assert!(
+        m.starts_with("in.csv:1:1: v_m_s: missing column `v_m_s`"),
+        "{m}"
+    );
     let m = trace_error("# comment\nt_s,force_n\n0,1\n2,1\n\n1,1\n", "force_n");
-    assert!(m.starts_with("in.csv:6: time runs backwards"), "{m}");
+    assert!(m.starts_with("in.csv:6:1: t_s: time runs backwards"), "{m}");
     let m = trace_error("t_s,force_n\n0,1\n1\n", "force_n");
-    assert!(m.starts_with("in.csv:3: missing field `force_n`"), "{m}");
+    assert!(m.starts_with("in.csv:3:3: force_n: missing field"), "{m}");
     let m = trace_error("t_s,force_n\n0,inf\n", "force_n");
     assert!(m.starts_with("in.csv:2:") && m.contains("finite"), "{m}");
     let m = trace_error("t_s,force_n\n", "force_n");

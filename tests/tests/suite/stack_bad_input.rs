@@ -76,7 +76,7 @@ fn a_lone_axis_missing_its_parent_is_offered_base() {
         .lines()
         .find(|l| l.contains("no axis is called `w`"))
         .unwrap_or_else(|| panic!("no parent message: {err}"));
-    assert!(line.trim_end().ends_with("allowed: `base`"), "{line}");
+    assert!(line.trim_end().ends_with("(allowed: `base`)"), "{line}");
 }
 
 #[test]

@@ -15,7 +15,7 @@ pub fn load(path: &Path, sets: &[String], drive: Option<&str>) -> Result<LoadedS
             overrides.push(format!("{}.drive.type={drive}", axis.name));
         }
     }
-    load_stage(path, &overrides)
+    Ok(load_stage(path, &overrides)?)
 }
 
 /// Prints `value` as pretty JSON on standard output.

@@ -237,7 +237,11 @@ fn read_input(path: &Path) -> Result<String, Error> {
 }
 
 fn read_trace(path: &Path, column: &str) -> Result<Vec<TracePoint>, Error> {
-    trace_from_csv(&read_input(path)?, &path.display().to_string(), column)
+    Ok(trace_from_csv(
+        &read_input(path)?,
+        &path.display().to_string(),
+        column,
+    )?)
 }
 
 /// `normal_load_n` → `--normal-load-n`.

@@ -1,0 +1,168 @@
+//! Loading a stage file: read, parse, override, deserialize, validate, each failure located.
+
+use crate::error::InputError;
+use crate::locate::{Format, Locator, Seg, split_path};
+use crate::overrides::{Override, apply_override};
+use crate::schema::StageConfig;
+use resodrive_core::ParamError;
+use serde::Deserialize;
+use std::path::Path;
+
+/// A stage as loaded: the configuration and where it came from (for records and errors).
+#[derive(Clone, Debug)]
+pub struct LoadedStage {
+    /// The validated configuration (overrides applied).
+    pub config: StageConfig,
+    /// The stage file's text as read.
+    pub source: String,
+    /// The file name used in messages.
+    pub file: String,
+    /// The overrides applied, as given (`x.friction.type=stribeck`).
+    pub overrides: Vec<String>,
+}
+
+/// Reads, overrides, deserializes and validates a stage file.
+pub fn load_stage(path: &Path, overrides: &[String]) -> Result<LoadedStage, InputError> {
+    let file = path.display().to_string();
+    let source = std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
+    parse_stage(&source, &file, overrides)
+}
+
+/// Parses a stage from text; `file` names it in messages. JSON if it starts with `{`.
+pub fn parse_stage(
+    source: &str,
+    file: &str,
+    overrides: &[String],
+) -> Result<LoadedStage, InputError> {
+    let format = Format::sniff(source);
+    let locator = Locator::new(source, file, format);
+    let mut tree: toml::Table = match format {
+        Format::Json => serde_json::from_str(source).map_err(|e| {
+            InputError::new(file, strip_position(&e.to_string())).at(e.line(), e.column())
+        })?,
+        Format::Toml => toml::from_str(source).map_err(|e| locator.toml_error(&e))?,
+    };
+    let mut set_keys = Vec::new();
+    for o in overrides {
+        set_keys.push(
+            apply_override(&mut tree, o).map_err(|m| InputError::new(format!("--set {o}"), m))?,
+        );
+    }
+    let config: StageConfig = deserialize_tracked(tree, &locator, &set_keys)?;
+    config
+        .validate()
+        .map_err(|e| param_error(&locator, &e, &set_keys))?;
+    Ok(LoadedStage {
+        config,
+        source: source.to_string(),
+        file: file.to_string(),
+        overrides: overrides.to_vec(),
+    })
+}
+
+/// Reads a stage for `check`: the same as [`load_stage`].
+pub fn check_stage(path: &Path) -> Result<StageConfig, InputError> {
+    load_stage(path, &[]).map(|s| s.config)
+}
+
+/// The error about key `path`: located in the file, or naming the `--set` that put the value
+/// there.
+fn located(locator: &Locator, path: &str, message: &str, set_keys: &[Override]) -> InputError {
+    let e = locator.error(path, message);
+    match set_keys
+        .iter()
+        .find(|o| !path.is_empty() && (path.starts_with(o.key.as_str()) || o.key.starts_with(path)))
+    {
+        Some(o) => InputError {
+            file: format!("--set {}", o.given),
+            line: None,
+            column: None,
+            key: path.to_string(),
+            ..e
+        },
+        None => e,
+    }
+}
+
+fn param_error(locator: &Locator, e: &ParamError, set_keys: &[Override]) -> InputError {
+    // The carrier check runs per axis (the carrier is the axis drive's), but `substeps`
+    // is a stage-level key: point at it, and say which drive needs it.
+    if let Some((axis, "substeps")) = e.key.split_once('.') {
+        let message = format!("{} (the carrier of {axis}.drive)", e.message);
+        return located(locator, "substeps", &message, set_keys);
+    }
+    located(locator, &e.key, &e.message, set_keys)
+}
+
+/// Deserializes the tree, tracking the key path of an error. A table whose `type` an
+/// override changed sheds the keys its new type rejects (one at a time, each reported on
+/// standard error), so `--set x.friction.type=coulomb` works on a LuGre table.
+fn deserialize_tracked(
+    mut tree: toml::Table,
+    locator: &Locator,
+    set_keys: &[Override],
+) -> Result<StageConfig, InputError> {
+    loop {
+        let value = toml::Value::Table(tree.clone());
+        let mut track = serde_path_to_error::Track::new();
+        let de = serde_path_to_error::Deserializer::new(value, &mut track);
+        match StageConfig::deserialize(de) {
+            Ok(c) => return Ok(c),
+            Err(e) => {
+                let path = track.path().to_string();
+                let path = if path == "." { String::new() } else { path };
+                let unknown = e
+                    .message()
+                    .strip_prefix("unknown field `")
+                    .and_then(|r| r.split('`').next());
+                let shed = unknown.and_then(|field| {
+                    set_keys
+                        .iter()
+                        .filter_map(|o| o.retyped_table.as_deref())
+                        .find_map(|t| {
+                            (path == t || path == format!("{t}.{field}"))
+                                .then(|| (t.to_string(), field.to_string()))
+                        })
+                });
+                match shed {
+                    Some((table, field)) if remove_key(&mut tree, &table, &field) => {
+                        eprintln!("note: dropped {table}.{field}: not a key of the new type");
+                    }
+                    _ => return Err(located(locator, &path, e.message(), set_keys)),
+                }
+            }
+        }
+    }
+}
+
+fn remove_key(tree: &mut toml::Table, table_path: &str, field: &str) -> bool {
+    let mut value: &mut toml::Value = match split_path(table_path).first() {
+        Some(Seg::Key(k)) => match tree.get_mut(*k) {
+            Some(v) => v,
+            None => return false,
+        },
+        _ => return false,
+    };
+    for seg in split_path(table_path).into_iter().skip(1) {
+        let next = match (value, seg) {
+            (toml::Value::Table(t), Seg::Key(k)) => t.get_mut(k),
+            (toml::Value::Array(a), Seg::Index(i)) => a.get_mut(i),
+            _ => None,
+        };
+        match next {
+            Some(v) => value = v,
+            None => return false,
+        }
+    }
+    value
+        .as_table_mut()
+        .is_some_and(|t| t.remove(field).is_some())
+}
+
+fn strip_position(msg: &str) -> String {
+    match msg.rfind(" at line ") {
+        Some(i) => msg[..i].to_string(),
+        None => msg.to_string(),
+    }
+}
