@@ -1,4 +1,4 @@
-//! The servo step (issue 7): `Engine::step` for a single axis of
+//! The servo step: `Engine::step` for a single axis of
 //! `stages/piline-single-axis.toml` per friction law (coulomb, stribeck, lugre) × drive
 //! (single_source, dsdf), overridden as `resodrive bench` does (`--set` through
 //! `load_stage`), on a 1 µm/s ramp; the XY stage `stages/u781-xy.toml` with LuGre contacts
@@ -17,7 +17,7 @@ use resodrive::sim::stage::StageConfig;
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 
-/// The slow experiment of issue 7 [m/s].
+/// The slow experiment (0.001 mm/s) [m/s].
 const VELOCITY_M_S: Real = 1e-6;
 
 fn stage_file(name: &str) -> PathBuf {

@@ -35,10 +35,25 @@ impl ParamError {
         self
     }
 
+    /// `Ok` unless `value` is subnormal (nonzero and below 2.2e-308 in magnitude, where
+    /// f64 loses precision and reciprocals overflow to infinity): such an input is a typo or
+    /// a fuzz, never a physical value, and would reach a result as NaN. The checks below
+    /// all apply it.
+    fn not_subnormal(key: &str, value: Real) -> Result<(), ParamError> {
+        if value == 0.0 || value.is_normal() {
+            Ok(())
+        } else {
+            Err(Self::new(
+                key,
+                format!("{value:e} is subnormal (below 2.2e-308): give 0 or a normal number"),
+            ))
+        }
+    }
+
     /// `Ok` if `value` is finite and ≥ 0, else an error naming `key`.
     pub fn non_negative(key: &str, value: Real) -> Result<(), ParamError> {
         if value.is_finite() && value >= 0.0 {
-            Ok(())
+            Self::not_subnormal(key, value)
         } else {
             Err(Self::new(
                 key,
@@ -50,7 +65,7 @@ impl ParamError {
     /// `Ok` if `value` is finite and > 0, else an error naming `key`.
     pub fn positive(key: &str, value: Real) -> Result<(), ParamError> {
         if value.is_finite() && value > 0.0 {
-            Ok(())
+            Self::not_subnormal(key, value)
         } else {
             Err(Self::new(
                 key,
@@ -62,7 +77,7 @@ impl ParamError {
     /// `Ok` if `value` is finite and within `[lo, hi]`, else an error naming `key`.
     pub fn in_range(key: &str, value: Real, lo: Real, hi: Real) -> Result<(), ParamError> {
         if value.is_finite() && value >= lo && value <= hi {
-            Ok(())
+            Self::not_subnormal(key, value)
         } else {
             Err(Self::new(
                 key,
@@ -74,7 +89,7 @@ impl ParamError {
     /// `Ok` if `value` is finite (any sign), else an error naming `key`.
     pub fn finite(key: &str, value: Real) -> Result<(), ParamError> {
         if value.is_finite() {
-            Ok(())
+            Self::not_subnormal(key, value)
         } else {
             Err(Self::new(
                 key,

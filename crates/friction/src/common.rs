@@ -17,7 +17,7 @@ pub(crate) fn sgn(v: Real) -> Real {
 }
 
 /// Below this argument [`exp_neg`] and [`exp_relax`] take `e^{−x}` and `e^{−x} − 1` from
-/// their Taylor polynomials instead of libm (issue 7): 2⁻¹³ ≈ 1.2e-4, where the first term
+/// their Taylor polynomials instead of libm (docs/performance.md): 2⁻¹³ ≈ 1.2e-4, where the first term
 /// left out is below 2⁻⁵⁵ of the value (under a tenth of an ulp), so the result stays within
 /// 2 ulp of libm's (`small_argument_exponentials_match_libm` test). A libm call is ~40
 /// cycles on the servo step's critical path (velocity → friction → velocity); slow sliding

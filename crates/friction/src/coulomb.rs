@@ -51,7 +51,7 @@ impl Coulomb {
 
 #[typetag::serde(name = "coulomb")]
 impl FrictionLaw for Coulomb {
-    // Always inlined into a monomorphized substep loop (issue 7).
+    // Always inlined into a monomorphized substep loop (docs/performance.md).
     #[inline(always)]
     fn step(&mut self, input: &ContactInput) -> ContactOutput {
         let n = input.normal_load_n;

@@ -71,7 +71,7 @@ impl ContactOutput {
 /// Implementations are registered by typetag under an explicit name
 /// (`#[typetag::serde(name = "lugre")]`), so stage files stay valid when a type is renamed.
 /// `Any` lets a motor model recognise the built-in laws behind a `&mut dyn FrictionLaw`
-/// and run its substep loop monomorphized for them (issue 7: no virtual call per substep).
+/// and run its substep loop monomorphized for them (no virtual call per substep).
 #[typetag::serde(tag = "type")]
 pub trait FrictionLaw: std::fmt::Debug + Send + Sync + std::any::Any {
     /// Advances the law's state over one step and returns the friction force.
@@ -107,7 +107,7 @@ pub trait FrictionLaw: std::fmt::Debug + Send + Sync + std::any::Any {
     /// whenever `|applied| ≤ F_s`, and such a step after another leaves the law as it was;
     /// `None` (the default) for laws whose force at rest follows an internal state (LuGre,
     /// Dahl, GMS). A motor may then take a run of held substeps without calling `step`
-    /// (issue 7, "stuck intervals"); it calls `step` for the first substep of every run, so
+    /// (docs/performance.md, "stuck intervals"); it calls `step` for the first substep of every run, so
     /// each change of state still goes through `step`. Coulomb and Stribeck: `μs·N` for
     /// `N > 0`.
     #[inline]

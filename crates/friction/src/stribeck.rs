@@ -81,7 +81,7 @@ impl Stribeck {
 
 #[typetag::serde(name = "stribeck")]
 impl FrictionLaw for Stribeck {
-    // Always inlined into a monomorphized substep loop (issue 7).
+    // Always inlined into a monomorphized substep loop (docs/performance.md).
     #[inline(always)]
     fn step(&mut self, input: &ContactInput) -> ContactOutput {
         let n = input.normal_load_n;

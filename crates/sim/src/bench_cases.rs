@@ -1,4 +1,4 @@
-//! The cases of `resodrive bench` (issue 7), shared by the command, the criterion benches
+//! The cases of `resodrive bench`, shared by the command, the criterion benches
 //! (`benches/benches/servo_step.rs`) and the `perf_*` tests, so all three measure and check
 //! the same stages: `single_axis/<law>/<drive>` (`stages/piline-single-axis.toml` with
 //! `--set` overrides) and `xy_stage/lugre/dsdf` (`stages/u781-xy.toml`).

@@ -238,6 +238,35 @@ impl<S: TraceSink + ?Sized> TraceSink for Collector<'_, S> {
     }
 }
 
+impl RunSummary {
+    /// The first figure of the summary that is not a finite number, named by its path in
+    /// `run --json` (`axes.x.max_abs_error_nm = NaN`), or `None`. A diverged simulation
+    /// shows here, and is a failed run, not a result.
+    pub fn first_non_finite(&self) -> Option<String> {
+        let mut figures: Vec<(String, Real)> = Vec::new();
+        for (name, a) in &self.axes {
+            let at = |key: &str| format!("axes.{name}.{key}");
+            figures.extend([
+                (at("max_abs_error_nm"), a.max_abs_error_nm),
+                (at("rms_error_nm"), a.rms_error_nm),
+                (at("mean_velocity_mm_s"), a.mean_velocity_mm_s),
+                (at("velocity_ripple"), a.velocity_ripple),
+                (at("noise_level_db"), a.noise_level_db),
+            ]);
+            figures.extend(a.dominant_rad_s.map(|w| (at("dominant_rad_s"), w)));
+            figures.extend(a.stick_slip_rad_s.map(|w| (at("stick_slip_rad_s"), w)));
+        }
+        if let Some(c) = &self.contour_error_nm {
+            figures.push(("contour_error_nm.max".into(), c.max));
+            figures.push(("contour_error_nm.rms".into(), c.rms));
+        }
+        figures
+            .into_iter()
+            .find(|(_, v)| !v.is_finite())
+            .map(|(key, v)| format!("{key} = {v}"))
+    }
+}
+
 /// Summary figures of one axis (DESIGN.md, `run --json`).
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct AxisSummary {

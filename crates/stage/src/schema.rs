@@ -221,10 +221,7 @@ impl StageConfig {
 
     /// Checks the whole stage; the error's key is a full path (`axis[1].friction.mu_static`).
     pub fn validate(&self) -> Result<(), ParamError> {
-        ParamError::positive("servo_rate_hz", self.servo_rate_hz)?;
-        if self.substeps == 0 {
-            return Err(ParamError::new("substeps", "must be ≥ 1"));
-        }
+        self.clock().validate()?;
         ParamError::non_negative("gravity_m_s2", self.gravity_m_s2)?;
         if self.axes.is_empty() {
             return Err(ParamError::new(

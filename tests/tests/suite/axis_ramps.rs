@@ -1,4 +1,4 @@
-//! Closed-loop ramps on the PILine single axis (issue 3, item 9): at 0.01, 0.1 and 1 mm/s
+//! Closed-loop ramps on the PILine single axis: at 0.01, 0.1 and 1 mm/s
 //! the slider's mean velocity after the acceleration phase is within 5 % of the command,
 //! with both drives, on `stages/piline-single-axis.toml` as it stands (only the drive is
 //! overridden).

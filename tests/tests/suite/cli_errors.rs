@@ -1,4 +1,4 @@
-//! Bad input at the command line (DESIGN.md, issue 3 "Bad input"): exit status 2 and a
+//! Bad input at the command line (DESIGN.md "Bad input"): exit status 2 and a
 //! message naming the file, the line:column of the offending key, the key path and, where
 //! there is a list, the allowed values. The fixtures are `tests/data/bad/*.toml`; each
 //! test finds the expected line:column in the fixture's own text.

@@ -1,5 +1,5 @@
-//! `resodrive run --json` and `resodrive inspect --json` on the PILine stage (DESIGN.md,
-//! issue 3 item 8): the documented fields, eq. 7 from the stage's own numbers, `--set`
+//! `resodrive run --json` and `resodrive inspect --json` on the PILine stage (DESIGN.md):
+//! the documented fields, eq. 7 from the stage's own numbers, `--set`
 //! overrides that change the result, and determinism under a seed.
 
 use crate::common;

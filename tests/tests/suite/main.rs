@@ -44,6 +44,8 @@ mod inertia_closed_loop;
 mod inertia_frequency;
 mod inertia_sawtooth;
 mod inertia_step;
+mod input_bounds;
+mod input_fuzz;
 mod motor_breakaway;
 mod motor_config;
 mod motor_modes;

@@ -1,5 +1,5 @@
 //! The monomorphized substep loop equals the one through `dyn FrictionLaw`, bit for bit
-//! (issue 7). `ResonantPlate::integrate_cycle` recognises the built-in laws and runs the
+//! (docs/performance.md). `ResonantPlate::integrate_cycle` recognises the built-in laws and runs the
 //! loop monomorphized for them; `MonoAxis` runs it with concrete laws or with `dyn` ones,
 //! outside the engine. Every path must give the same bits as the engine, for every case of
 //! `resodrive bench`, for a law combination the engine cannot monomorphize (a Stribeck

@@ -1,4 +1,4 @@
-//! No allocation inside the servo step (issue 7, DESIGN.md "the servo step"): a counting
+//! No allocation inside the servo step (DESIGN.md "the servo step"): a counting
 //! global allocator around 2000 servo steps of every single-axis case of `resodrive bench`
 //! (both speeds, quiet and with a sink that takes every substep frame) and of the XY stage,
 //! on the engine without the rigid stack (rapier's own per-step allocations are the

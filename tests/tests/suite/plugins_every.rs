@@ -1,6 +1,5 @@
-//! Every registered plugin loads from a stage file and runs (issue 3, item 9: "a stage
-//! using every plugin loads in the integration tests"; typetag registers only crates that
-//! are linked), and `resodrive plugins --json` lists exactly the names the loader accepts.
+//! Every registered plugin loads from a stage file and runs (typetag registers only crates
+//! that are linked), and `resodrive plugins --json` lists exactly the names the loader accepts.
 
 use crate::common;
 

@@ -128,11 +128,12 @@ fn peak_memory_does_not_grow_with_the_simulated_duration() {
 }
 
 #[test]
-fn an_absurd_duration_runs_until_stopped_instead_of_aborting() {
+fn a_years_long_duration_runs_until_stopped_instead_of_aborting() {
     // `--duration-s 1e308` reserved its series up front and panicked (101); 1e6 aborted
-    // (134). Now it simply runs: still alive after a second, stopped cleanly by SIGINT.
+    // (134). A run of three simulated years (within the limit of 2^42 servo cycles) now
+    // simply runs: still alive after a second, stopped cleanly by SIGINT.
     let dir = scratch_dir("absurd-duration");
-    let mut child = spawn_run(&dir, &["--duration-s", "1e308"]);
+    let mut child = spawn_run(&dir, &["--duration-s", "1e8"]);
     std::thread::sleep(Duration::from_millis(1500));
     assert!(
         child.try_wait().expect("try_wait").is_none(),

@@ -1,5 +1,5 @@
 //! `resodrive bench [--json] [--seconds S]`: servo-step throughput per friction law, drive
-//! and stage (issue 7; docs/performance.md).
+//! and stage (docs/performance.md).
 //!
 //! Cases: `single_axis/<law>/<drive>` (`stages/piline-single-axis.toml` with `--set`
 //! overrides, law ∈ coulomb, stribeck, lugre; drive ∈ single_source, dsdf) and
@@ -55,7 +55,7 @@ pub struct Args {
     pub cycles: Option<u64>,
 }
 
-/// Default commanded velocity [mm/s]: the long, slow experiments of issue 7 (0.001 mm/s).
+/// Default commanded velocity [mm/s]: the long, slow experiments (0.001 mm/s).
 pub const DEFAULT_VELOCITY_MM_S: Real = 0.001;
 
 /// One case's figures (medians).

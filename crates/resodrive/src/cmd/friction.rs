@@ -1,4 +1,4 @@
-//! `resodrive friction LAW.toml MODE [options]`: the friction laboratory (issue 2, item 5).
+//! `resodrive friction LAW.toml MODE [options]`: the friction laboratory.
 //!
 //! One friction law (a TOML file holding one law table) driven at constant velocities
 //! (`stribeck`), along an imposed velocity trace (`velocity`), by an imposed force on a

@@ -168,9 +168,18 @@ pub fn trajectories(
             return Err(bad(format!("{name}: must be a finite number, got {v}")));
         }
     }
-    if !(t.duration_s.is_finite() && t.duration_s > 0.0) {
+    let clock = stage.clock();
+    if clock
+        .cycles_in(t.duration_s)
+        .is_none_or(|cycles| cycles == 0)
+    {
         return Err(bad(format!(
-            "--duration-s: must be > 0, got {}",
+            "--duration-s: must be at least one servo period ({:e} s) and at most {:e} s \
+             ({:e} servo cycles at servo_rate_hz {}), got {:e}",
+            clock.servo_period_s(),
+            clock.max_duration_s(),
+            resodrive::core::ServoClock::MAX_CYCLES as f64,
+            clock.servo_rate_hz,
             t.duration_s
         )));
     }
@@ -372,6 +381,13 @@ pub fn run(args: Args) -> Result<(), Error> {
             outcome.simulated_s, outcome.servo_steps,
         );
         return Err(Error::Interrupted);
+    }
+    if let Some(figure) = summary.first_non_finite() {
+        eprintln!("files closed: {closed}");
+        return Err(Error::Run(format!(
+            "the simulation diverged: {figure} is not a finite number (look for an extreme \
+             value in the stage or the trajectory)"
+        )));
     }
     summary.peak_rss_mb = peak_rss_mb();
     if args.json {

@@ -39,7 +39,7 @@ pub fn workspace_root() -> PathBuf {
         .to_path_buf()
 }
 
-/// `stages/piline-single-axis.toml`: the one-axis PILine stage of issue 3.
+/// `stages/piline-single-axis.toml`: the one-axis PILine stage.
 pub fn piline_stage() -> PathBuf {
     workspace_root().join("stages/piline-single-axis.toml")
 }

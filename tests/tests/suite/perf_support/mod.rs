@@ -1,4 +1,4 @@
-//! Shared helpers of the `perf_*` tests: the cases of `resodrive bench` (issue 7).
+//! Shared helpers of the `perf_*` tests: the cases of `resodrive bench`.
 #![allow(dead_code)]
 
 use resodrive::sim::bench_cases;
