@@ -4,6 +4,7 @@
 //! No file I/O here: the caller reads the file and passes its text and its name, which the
 //! errors quote (`law.toml:3:18: mu_static: ...`, `trace.csv:7:3: v_m_s: ...`).
 
+use crate::de::{ValueDe, plain_message};
 use crate::error::InputError;
 use crate::locate::{Format, Locator};
 use resodrive_core::Real;
@@ -18,17 +19,12 @@ use resodrive_friction::lab::TracePoint;
 pub fn law_from_toml(text: &str, file: &str) -> Result<Box<dyn FrictionLaw>, InputError> {
     let locator = Locator::new(text, file, Format::Toml);
     let table: toml::Table = toml::from_str(text).map_err(|e| locator.toml_error(&e))?;
+    let value = toml::Value::Table(table);
     let law: Box<dyn FrictionLaw> =
-        serde_path_to_error::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
+        serde_path_to_error::deserialize(ValueDe(&value)).map_err(|e| {
             let path = e.path().to_string();
             let path = if path == "." { String::new() } else { path };
-            let inner = e.into_inner();
-            // typetag buffers the table, so errors inside it lose their key; a built-in law
-            // is deserialized once more as its own type to find the key.
-            if let Some((key, message)) = built_in_error(table.clone()) {
-                return locator.error(&key, &message);
-            }
-            let e = locator.error(&path, inner.message());
+            let e = locator.error(&path, &plain_message(&e.into_inner().to_string()));
             if e.key == "type" && e.allowed.is_empty() {
                 e.allowed(resodrive_friction::LAW_NAMES.iter().copied())
             } else {
@@ -38,32 +34,6 @@ pub fn law_from_toml(text: &str, file: &str) -> Result<Box<dyn FrictionLaw>, Inp
     law.validate()
         .map_err(|e| locator.error(&e.key, &e.message))?;
     Ok(law)
-}
-
-/// For a built-in `type`, the key and message of the deserialization error of the table
-/// (without `type`) as that law's own struct; `None` if it is not built in or parses.
-fn built_in_error(mut table: toml::Table) -> Option<(String, String)> {
-    let name = table.remove("type")?.as_str()?.to_string();
-    fn check<T: serde::de::DeserializeOwned>(table: toml::Table) -> Option<(String, String)> {
-        match serde_path_to_error::deserialize::<_, T>(table) {
-            Ok(_) => None,
-            Err(e) => {
-                let path = e.path().to_string();
-                let path = if path == "." { String::new() } else { path };
-                let message = e.into_inner().message().trim().replace('\n', " ");
-                Some((path, message))
-            }
-        }
-    }
-    use resodrive_friction as f;
-    match name.as_str() {
-        "coulomb" => check::<f::Coulomb>(table),
-        "stribeck" => check::<f::Stribeck>(table),
-        "lugre" => check::<f::LuGre>(table),
-        "dahl" => check::<f::Dahl>(table),
-        "gms" => check::<f::GmsParams>(table),
-        _ => None,
-    }
 }
 
 /// Parses a CSV trace with a header line naming its columns, taking `t_s` and

@@ -13,7 +13,12 @@
 //! path ([`locate::Locator`]), or naming the `--set` that caused it. Friction-law files and
 //! input traces of the friction laboratory load through the same locator ([`friction`]).
 #![warn(missing_docs)]
+// An input error ends the command (exit 2): carrying its file, position, key, list and
+// reference chain by value costs nothing on any hot path, and boxing it would only make
+// every loader's signature noisier.
+#![allow(clippy::result_large_err)]
 
+mod de;
 pub mod encoder;
 pub mod error;
 pub mod friction;
@@ -24,6 +29,6 @@ pub mod schema;
 
 pub use encoder::EncoderConfig;
 pub use error::InputError;
-pub use load::{LoadedStage, check_stage, load_stage, parse_stage};
+pub use load::{LoadedStage, check_stage, load_stage, parse_stage, text_of};
 pub use overrides::{Override, apply_override};
 pub use schema::{AxisConfig, AxisKind, BaseVibration, Mounting, PayloadConfig, StageConfig};

@@ -1,7 +1,8 @@
 //! Loading a stage file: read, parse, override, deserialize, validate, each failure located.
 
+use crate::de::{ValueDe, plain_message};
 use crate::error::InputError;
-use crate::locate::{Format, Locator, Seg, split_path};
+use crate::locate::{Format, Locator, Seg, split_path, toml_key_at};
 use crate::overrides::{Override, apply_override};
 use crate::schema::StageConfig;
 use resodrive_core::ParamError;
@@ -24,9 +25,27 @@ pub struct LoadedStage {
 /// Reads, overrides, deserializes and validates a stage file.
 pub fn load_stage(path: &Path, overrides: &[String]) -> Result<LoadedStage, InputError> {
     let file = path.display().to_string();
-    let source = std::fs::read_to_string(path)
-        .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
+    let bytes =
+        std::fs::read(path).map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
+    let source = text_of(bytes, &file)?;
     parse_stage(&source, &file, overrides)
+}
+
+/// The bytes of a file as text; invalid UTF-8 is refused at its byte offset (and the
+/// line:column and key it falls in).
+pub fn text_of(bytes: Vec<u8>, file: &str) -> Result<String, InputError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let n = e.utf8_error().valid_up_to();
+        let valid = std::str::from_utf8(&e.as_bytes()[..n]).unwrap_or_default();
+        let (line, column) = Locator::new(valid, file, Format::Json).line_col(n);
+        let key = match Format::sniff(valid) {
+            Format::Toml => toml_key_at(valid, n),
+            Format::Json => String::new(),
+        };
+        InputError::new(file, format!("invalid UTF-8 at byte {n}"))
+            .at(line, column)
+            .key(key)
+    })
 }
 
 /// Parses a stage from text; `file` names it in messages. JSON if it starts with `{`.
@@ -70,15 +89,23 @@ pub fn check_stage(path: &Path) -> Result<StageConfig, InputError> {
 /// there.
 fn located(locator: &Locator, path: &str, message: &str, set_keys: &[Override]) -> InputError {
     let e = locator.error(path, message);
-    match set_keys
-        .iter()
-        .find(|o| !path.is_empty() && (path.starts_with(o.key.as_str()) || o.key.starts_with(path)))
-    {
+    // The override set this key, a table around it, or a key of this table.
+    let covers = |outer: &str, inner: &str| {
+        inner
+            .strip_prefix(outer)
+            .is_some_and(|rest| rest.is_empty() || rest.starts_with(['.', '[']))
+    };
+    match set_keys.iter().find(|o| {
+        !path.is_empty()
+            && (covers(&o.key, path)
+                || o.key
+                    .rsplit_once('.')
+                    .is_some_and(|(table, _)| table == path))
+    }) {
         Some(o) => InputError {
             file: format!("--set {}", o.given),
             line: None,
             column: None,
-            key: path.to_string(),
             ..e
         },
         None => e,
@@ -106,14 +133,14 @@ fn deserialize_tracked(
     loop {
         let value = toml::Value::Table(tree.clone());
         let mut track = serde_path_to_error::Track::new();
-        let de = serde_path_to_error::Deserializer::new(value, &mut track);
+        let de = serde_path_to_error::Deserializer::new(ValueDe(&value), &mut track);
         match StageConfig::deserialize(de) {
             Ok(c) => return Ok(c),
             Err(e) => {
                 let path = track.path().to_string();
                 let path = if path == "." { String::new() } else { path };
-                let unknown = e
-                    .message()
+                let message = plain_message(&e.to_string());
+                let unknown = message
                     .strip_prefix("unknown field `")
                     .and_then(|r| r.split('`').next());
                 let shed = unknown.and_then(|field| {
@@ -129,7 +156,7 @@ fn deserialize_tracked(
                     Some((table, field)) if remove_key(&mut tree, &table, &field) => {
                         eprintln!("note: dropped {table}.{field}: not a key of the new type");
                     }
-                    _ => return Err(located(locator, &path, e.message(), set_keys)),
+                    _ => return Err(located(locator, &path, &message, set_keys)),
                 }
             }
         }

@@ -28,23 +28,34 @@ impl Format {
 pub struct Locator {
     file: String,
     source: String,
-    doc: Option<toml_edit::Document<String>>,
+    /// Every key path of the text (`axis[0].motor.modes.oblique.q`, array elements as
+    /// `offset_m[2]`) with the byte offset of its key (of the element, in arrays).
+    keys: Vec<(String, usize)>,
+    /// The byte offset of the value of every key path whose value is a scalar or array.
+    values: Vec<(String, usize)>,
     line_starts: Vec<usize>,
 }
 
 impl Locator {
     /// A locator over `source`, naming it `file` in messages.
     pub fn new(source: &str, file: &str, format: Format) -> Self {
-        let doc = match format {
-            Format::Json => None,
-            Format::Toml => toml_edit::Document::parse(source.to_string()).ok(),
-        };
+        let mut index = Index::default();
+        match format {
+            Format::Json => json_keys(source.as_bytes(), &mut 0, "", &mut index),
+            Format::Toml => {
+                if let Ok(doc) = toml_edit::Document::parse(source.to_string()) {
+                    toml_table_keys(doc.as_table(), "", &mut index);
+                }
+            }
+        }
+        let Index { keys, values } = index;
         let mut line_starts = vec![0];
         line_starts.extend(source.match_indices('\n').map(|(i, _)| i + 1));
         Self {
             file: file.to_string(),
             source: source.to_string(),
-            doc,
+            keys,
+            values,
             line_starts,
         }
     }
@@ -76,39 +87,63 @@ impl Locator {
             .allowed(allowed)
     }
 
-    /// A parse error of the TOML text, at its span; `key` when the caller knows it.
+    /// A parse error of the TOML text, at its span, naming the key being read there.
     pub fn toml_error(&self, e: &toml::de::Error) -> InputError {
-        let message = e.message().trim().replace('\n', " ");
+        let mut message = e.message().trim().replace('\n', " ");
+        // toml reads integers beyond i64 as i128 and then refuses them.
+        if let Some(number) = message
+            .strip_prefix("invalid type: integer `")
+            .and_then(|r| r.strip_suffix("as i128, expected any valid TOML value"))
+        {
+            message = format!(
+                "the integer {} is out of range: TOML integers are 64-bit (at most {})",
+                number.trim().trim_end_matches('`'),
+                i64::MAX
+            );
+        }
         match e.span() {
-            Some(span) => self.error_at(span.start, "", &message),
-            None => InputError::new(&self.file, message),
+            Some(span) => {
+                let key = toml_key_at(&self.source, span.start);
+                self.error_at(span.start, &key, &message)
+            }
+            None => InputError::new(&self.file, message).at(1, 1),
         }
     }
 
     /// Byte offset of the key at `path`, or of the deepest table on the way that exists
     /// (the table's header for a key it lacks); `None` if not even the first segment exists.
     pub fn offset_of(&self, path: &str) -> Option<usize> {
-        let doc = self.doc.as_ref()?;
-        span_in_values(doc.as_item(), path)
+        let mut path = path;
+        loop {
+            if let Some((_, o)) = self.keys.iter().find(|(p, _)| p == path) {
+                return Some(*o);
+            }
+            path = parent_path(path)?;
+        }
     }
 
     /// An error about the value at key `path`: located at the key (or the nearest table that
     /// holds it), with an allowed list split off the message (`expected one of `a`, `b``).
     ///
     /// "unknown field `f`" at a table's path completes the path with `f`, found below it in
-    /// the text.
+    /// the text; "missing field `f`" names `path.f` and points at the table.
     pub fn error(&self, path: &str, message: &str) -> InputError {
         let message = message.trim();
         let completed = self.complete_unknown_field(path, message);
         let path = completed.as_deref().unwrap_or(path);
         let (text, allowed) = split_allowed(message);
-        // A missing key is named by its full path, and located at the table that lacks it.
         let key = match missing_field(&text) {
             Some(field) if !path.ends_with(field) => join(path, field),
             _ => path.to_string(),
         };
         let e = InputError::new(&self.file, text).key(key).allowed(allowed);
-        let offset = self.offset_of(path).unwrap_or(0);
+        // A value of the wrong type is pointed at itself, everything else at its key.
+        let value = e
+            .message
+            .starts_with("expected ")
+            .then(|| self.values.iter().find(|(p, _)| p == path).map(|(_, o)| *o))
+            .flatten();
+        let offset = value.or_else(|| self.offset_of(path)).unwrap_or(0);
         let (line, column) = self.line_col(offset);
         e.at(line, column)
     }
@@ -121,12 +156,11 @@ impl Locator {
         if path == field || path.ends_with(&format!(".{field}")) {
             return None;
         }
-        let mut found = Vec::new();
-        if let Some(doc) = &self.doc {
-            walk_table(doc.as_table(), "", field, &mut found);
-        }
-        let below: Vec<&String> = found
+        let below: Vec<&String> = self
+            .keys
             .iter()
+            .map(|(p, _)| p)
+            .filter(|p| p.as_str() == field || p.ends_with(&format!(".{field}")))
             .filter(|p| {
                 path.is_empty()
                     || p.strip_prefix(path)
@@ -138,6 +172,292 @@ impl Locator {
             _ => join(path, field),
         })
     }
+}
+
+/// `a.b[2]` → `a.b`, `a.b` → `a`, `a` → `None`.
+fn parent_path(path: &str) -> Option<&str> {
+    if path.is_empty() {
+        return None;
+    }
+    let cut = path.rfind(['.', '[']).unwrap_or(0);
+    Some(&path[..cut])
+}
+
+/// Key paths with the offsets of their keys and (scalars, arrays) of their values.
+#[derive(Default)]
+struct Index {
+    keys: Vec<(String, usize)>,
+    values: Vec<(String, usize)>,
+}
+
+impl Index {
+    fn push(&mut self, path: &str, at: usize) {
+        self.keys.push((path.to_string(), at));
+    }
+}
+
+/// Collects every key path of a TOML table with the offset of its key.
+fn toml_table_keys(table: &toml_edit::Table, path: &str, out: &mut Index) {
+    for (key, item) in table.iter() {
+        let here = join(path, key);
+        let at = table
+            .get_key_value(key)
+            .and_then(|(k, _)| k.span())
+            .map(|s| s.start)
+            .or_else(|| match item {
+                toml_edit::Item::Table(t) => t.span().map(|s| s.start),
+                _ => None,
+            });
+        if let Some(at) = at {
+            out.push(&here, at);
+        }
+        if let toml_edit::Item::Value(v) = item
+            && let Some(s) = v.span()
+        {
+            out.values.push((here.clone(), s.start));
+        }
+        match item {
+            toml_edit::Item::Table(t) => toml_table_keys(t, &here, out),
+            toml_edit::Item::ArrayOfTables(a) => {
+                for (i, t) in a.iter().enumerate() {
+                    let element = format!("{here}[{i}]");
+                    if let Some(s) = t.span() {
+                        out.push(&element, s.start);
+                    }
+                    toml_table_keys(t, &element, out);
+                }
+            }
+            toml_edit::Item::Value(v) => toml_value_keys(v, &here, out),
+            toml_edit::Item::None => {}
+        }
+    }
+}
+
+/// [`toml_table_keys`] for inline tables and arrays.
+fn toml_value_keys(value: &toml_edit::Value, path: &str, out: &mut Index) {
+    match value {
+        toml_edit::Value::InlineTable(t) => {
+            for (key, v) in t.iter() {
+                let here = join(path, key);
+                if let Some(s) = t.get_key_value(key).and_then(|(k, _)| k.span()) {
+                    out.push(&here, s.start);
+                }
+                if let Some(s) = v.span() {
+                    out.values.push((here.clone(), s.start));
+                }
+                toml_value_keys(v, &here, out);
+            }
+        }
+        toml_edit::Value::Array(a) => {
+            for (i, v) in a.iter().enumerate() {
+                let element = format!("{path}[{i}]");
+                if let Some(s) = v.span() {
+                    out.push(&element, s.start);
+                    out.values.push((element.clone(), s.start));
+                }
+                toml_value_keys(v, &element, out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Collects every key path of a JSON text with the offset of its key (of the element, in
+/// arrays), reading from `*i`. Stops quietly at malformed text (the parser reports that).
+fn json_keys(b: &[u8], i: &mut usize, path: &str, out: &mut Index) {
+    fn ws(b: &[u8], i: &mut usize) {
+        while *i < b.len() && b[*i].is_ascii_whitespace() {
+            *i += 1;
+        }
+    }
+    /// Skips a string starting at `*i` (a `"`), returning its raw contents.
+    fn string<'a>(b: &'a [u8], i: &mut usize) -> &'a [u8] {
+        let start = *i + 1;
+        *i += 1;
+        while *i < b.len() && b[*i] != b'"' {
+            *i += if b[*i] == b'\\' { 2 } else { 1 };
+        }
+        let end = (*i).min(b.len());
+        *i += 1;
+        &b[start.min(end)..end]
+    }
+    ws(b, i);
+    match b.get(*i) {
+        Some(b'{') => {
+            *i += 1;
+            loop {
+                ws(b, i);
+                match b.get(*i) {
+                    Some(b'"') => {}
+                    Some(b'}') => {
+                        *i += 1;
+                        return;
+                    }
+                    _ => return,
+                }
+                let at = *i;
+                let key = String::from_utf8_lossy(string(b, i)).into_owned();
+                let here = join(path, &key);
+                out.push(&here, at);
+                ws(b, i);
+                if b.get(*i) != Some(&b':') {
+                    return;
+                }
+                *i += 1;
+                ws(b, i);
+                out.values.push((here.clone(), *i));
+                json_keys(b, i, &here, out);
+                ws(b, i);
+                match b.get(*i) {
+                    Some(b',') => *i += 1,
+                    Some(b'}') => {
+                        *i += 1;
+                        return;
+                    }
+                    _ => return,
+                }
+            }
+        }
+        Some(b'[') => {
+            *i += 1;
+            let mut index = 0;
+            loop {
+                ws(b, i);
+                match b.get(*i) {
+                    Some(b']') => {
+                        *i += 1;
+                        return;
+                    }
+                    None => return,
+                    _ => {}
+                }
+                let element = format!("{path}[{index}]");
+                out.push(&element, *i);
+                out.values.push((element.clone(), *i));
+                let before = *i;
+                json_keys(b, i, &element, out);
+                if *i == before {
+                    return;
+                }
+                index += 1;
+                ws(b, i);
+                match b.get(*i) {
+                    Some(b',') => *i += 1,
+                    Some(b']') => {
+                        *i += 1;
+                        return;
+                    }
+                    _ => return,
+                }
+            }
+        }
+        Some(b'"') => {
+            string(b, i);
+        }
+        Some(_) => {
+            while *i < b.len()
+                && !matches!(b[*i], b',' | b']' | b'}')
+                && !b[*i].is_ascii_whitespace()
+            {
+                *i += 1;
+            }
+        }
+        None => {}
+    }
+}
+
+/// The key path being written at byte `offset` of a TOML text that failed to parse: the
+/// last table header before it (`[[axis]]` counted, `axis[1]`), the key of its line and
+/// the inline tables open at the offset (`axis[0].motor.preload_n`). Empty outside a key.
+pub fn toml_key_at(source: &str, offset: usize) -> String {
+    let offset = offset.min(source.len());
+    let line_start = source[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let mut header = String::new();
+    let mut arrays: Vec<(String, usize)> = Vec::new();
+    for line in source[..line_start].lines() {
+        let t = line.trim();
+        if let Some(name) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
+            let name = name.trim().to_string();
+            let resolved = resolve_header(&name, &arrays);
+            match arrays.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, count)) => *count += 1,
+                None => arrays.push((name.clone(), 0)),
+            }
+            // Elements of nested arrays restart when their parent advances: good enough
+            // for a message.
+            let index = arrays
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map_or(0, |(_, c)| *c);
+            header = format!("{resolved}[{index}]");
+        } else if let Some(name) = t.strip_prefix('[').and_then(|r| r.split(']').next()) {
+            header = resolve_header(name.trim(), &arrays);
+        }
+    }
+    // Keys on the line up to the offset: `k = {` opens a table, `}` closes one.
+    let text = &source[line_start..offset];
+    let mut stack: Vec<String> = Vec::new();
+    let mut current = String::new();
+    let mut word = String::new();
+    let mut chars = text.chars();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' | '\'' => {
+                for d in chars.by_ref() {
+                    if d == c {
+                        break;
+                    }
+                }
+            }
+            '=' => {
+                current = word.trim().to_string();
+                word.clear();
+            }
+            '{' => {
+                stack.push(std::mem::take(&mut current));
+                word.clear();
+            }
+            '}' => {
+                stack.pop();
+                current.clear();
+                word.clear();
+            }
+            ',' => {
+                current.clear();
+                word.clear();
+            }
+            '#' => break,
+            c => word.push(c),
+        }
+    }
+    // A key being typed but not yet assigned (`mu = = 1`: the error is after the `=`).
+    if current.is_empty() && !word.trim().is_empty() && stack.is_empty() {
+        current = word.trim().to_string();
+    }
+    let mut path = header;
+    for k in stack.iter().chain(std::iter::once(&current)) {
+        let k = k.trim().trim_matches('"');
+        if !k.is_empty() {
+            path = join(&path, k);
+        }
+    }
+    path
+}
+
+/// A header name (`axis.friction`) with the current element of every array of tables on
+/// its way (`axis[1].friction`).
+fn resolve_header(name: &str, arrays: &[(String, usize)]) -> String {
+    let mut out = String::new();
+    let mut prefix = String::new();
+    for seg in name.split('.') {
+        let seg = seg.trim().trim_matches('"');
+        prefix = join(&prefix, seg);
+        out = join(&out, seg);
+        if let Some((_, i)) = arrays.iter().find(|(n, _)| *n == prefix) {
+            out = format!("{out}[{i}]");
+        }
+    }
+    out
 }
 
 /// The field of serde's "missing field `f`".
@@ -173,98 +493,6 @@ pub fn split_allowed(message: &str) -> (String, Vec<String>) {
         }
     }
     (message.to_string(), Vec::new())
-}
-
-/// Full walk that also descends into inline tables and arrays of tables.
-fn span_in_values(root: &toml_edit::Item, path: &str) -> Option<usize> {
-    enum Node<'a> {
-        Item(&'a toml_edit::Item),
-        Value(&'a toml_edit::Value),
-        Table(&'a toml_edit::Table),
-    }
-    let mut node = Node::Item(root);
-    let mut best = None;
-    for seg in split_path(path) {
-        node = match (node, seg) {
-            (Node::Item(toml_edit::Item::Table(t)) | Node::Table(t), Seg::Key(k)) => {
-                match t.get_key_value(k) {
-                    Some((key, it)) => {
-                        best = key.span().map(|s| s.start).or(best);
-                        Node::Item(it)
-                    }
-                    None => return best,
-                }
-            }
-            (Node::Item(toml_edit::Item::Value(toml_edit::Value::InlineTable(t))), Seg::Key(k))
-            | (Node::Value(toml_edit::Value::InlineTable(t)), Seg::Key(k)) => {
-                match t.get_key_value(k) {
-                    Some((key, v)) => {
-                        best = key.span().map(|s| s.start).or(best);
-                        Node::Item(v)
-                    }
-                    None => return best,
-                }
-            }
-            (Node::Item(toml_edit::Item::ArrayOfTables(a)), Seg::Index(i)) => match a.get(i) {
-                Some(t) => {
-                    best = t.span().map(|s| s.start).or(best);
-                    Node::Table(t)
-                }
-                None => return best,
-            },
-            (Node::Item(toml_edit::Item::Value(toml_edit::Value::Array(a))), Seg::Index(i))
-            | (Node::Value(toml_edit::Value::Array(a)), Seg::Index(i)) => match a.get(i) {
-                Some(v) => {
-                    best = v.span().map(|s| s.start).or(best);
-                    Node::Value(v)
-                }
-                None => return best,
-            },
-            _ => return best,
-        };
-    }
-    best
-}
-
-/// Collects the full path of every key called `name` in `table` (at `path`).
-fn walk_table(table: &toml_edit::Table, path: &str, name: &str, out: &mut Vec<String>) {
-    for (key, item) in table.iter() {
-        let here = join(path, key);
-        if key == name {
-            out.push(here.clone());
-        }
-        match item {
-            toml_edit::Item::Table(t) => walk_table(t, &here, name, out),
-            toml_edit::Item::ArrayOfTables(a) => {
-                for (i, t) in a.iter().enumerate() {
-                    walk_table(t, &format!("{here}[{i}]"), name, out);
-                }
-            }
-            toml_edit::Item::Value(v) => walk_value(v, &here, name, out),
-            toml_edit::Item::None => {}
-        }
-    }
-}
-
-/// [`walk_table`] for inline tables and arrays.
-fn walk_value(value: &toml_edit::Value, path: &str, name: &str, out: &mut Vec<String>) {
-    match value {
-        toml_edit::Value::InlineTable(t) => {
-            for (key, v) in t.iter() {
-                let here = join(path, key);
-                if key == name {
-                    out.push(here.clone());
-                }
-                walk_value(v, &here, name, out);
-            }
-        }
-        toml_edit::Value::Array(a) => {
-            for (i, v) in a.iter().enumerate() {
-                walk_value(v, &format!("{path}[{i}]"), name, out);
-            }
-        }
-        _ => {}
-    }
 }
 
 /// `path.seg`, or `seg` at the root.

@@ -68,8 +68,9 @@ fn missing_and_unknown_keys_name_themselves() {
         "{m}"
     );
     let m = law_error(&LUGRE.replace("mu_static = 1.5", "mu_static = \"a lot\""));
+    // A value of the wrong type is pointed at itself (column 13, after `mu_static = `).
     assert!(
-        m.starts_with("law.toml:2:1:") && m.contains("mu_static"),
+        m.starts_with("law.toml:2:13: mu_static: expected a number, found the string \"a lot\""),
         "{m}"
     );
     let m = law_error("type = \"coulomb\"\nmu_static = 0.3\nmu_dynamic = = 0.2\n");
