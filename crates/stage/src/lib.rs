@@ -4,10 +4,12 @@
 //! A stage file is TOML (JSON is accepted too), one stage a file, one `[[axis]]` table per
 //! axis, every plugin table chosen by `type`. Loading goes:
 //! 1. parse the text into a tree (syntax errors carry line:column);
-//! 2. apply `--set KEY=VALUE` overrides to the tree;
-//! 3. deserialize into [`StageConfig`] (typetag picks each plugin by `type`; an unknown
+//! 2. resolve references (`from = "piline-single-axis.toml#x"`: a table taken from
+//!    another stage file, local keys overriding; [`compose`]);
+//! 3. apply `--set KEY=VALUE` overrides to the tree;
+//! 4. deserialize into [`StageConfig`] (typetag picks each plugin by `type`; an unknown
 //!    `type` lists the registered ones), tracking the key path of any error;
-//! 4. [`StageConfig::validate`] every value (physical ranges, clock constraints).
+//! 5. [`StageConfig::validate`] every value (physical ranges, clock constraints).
 //!
 //! Any error on the way is an [`InputError`]: located back in the original text by its key
 //! path ([`locate::Locator`]), or naming the `--set` that caused it. Friction-law files and
@@ -18,6 +20,7 @@
 // every loader's signature noisier.
 #![allow(clippy::result_large_err)]
 
+pub mod compose;
 mod de;
 pub mod encoder;
 pub mod error;

@@ -1,5 +1,6 @@
 //! Loading a stage file: read, parse, override, deserialize, validate, each failure located.
 
+use crate::compose::{Sources, resolve};
 use crate::de::{ValueDe, plain_message};
 use crate::error::InputError;
 use crate::locate::{Format, Locator, Seg, split_path, toml_key_at};
@@ -20,6 +21,30 @@ pub struct LoadedStage {
     pub file: String,
     /// The overrides applied, as given (`x.friction.type=stribeck`).
     pub overrides: Vec<String>,
+    /// The files tables were taken from by reference (`from = "FILE#PATH"`), as named in
+    /// messages; empty for a self-contained file.
+    pub referenced: Vec<String>,
+    /// The stage with every reference resolved, as TOML (before the overrides): what a
+    /// record needs to rebuild it without the referenced files. Equal in meaning to
+    /// `source` when `referenced` is empty.
+    pub composed: String,
+}
+
+impl LoadedStage {
+    /// The text to record: the file as written when it is self-contained, else the
+    /// composed stage with a comment naming the files it was built from.
+    pub fn self_contained_source(&self) -> String {
+        if self.referenced.is_empty() {
+            self.source.clone()
+        } else {
+            format!(
+                "# {} with its references resolved (from {})\n{}",
+                self.file,
+                self.referenced.join(", "),
+                self.composed
+            )
+        }
+    }
 }
 
 /// Reads, overrides, deserializes and validates a stage file.
@@ -48,7 +73,8 @@ pub fn text_of(bytes: Vec<u8>, file: &str) -> Result<String, InputError> {
     })
 }
 
-/// Parses a stage from text; `file` names it in messages. JSON if it starts with `{`.
+/// Parses a stage from text; `file` names it in messages and is the path references
+/// (`from = "FILE#PATH"`) are resolved against. JSON if it starts with `{`.
 pub fn parse_stage(
     source: &str,
     file: &str,
@@ -62,21 +88,25 @@ pub fn parse_stage(
         })?,
         Format::Toml => toml::from_str(source).map_err(|e| locator.toml_error(&e))?,
     };
+    let sources = resolve(&mut tree, Path::new(file), locator)?;
+    let composed = toml::to_string(&tree).unwrap_or_default();
     let mut set_keys = Vec::new();
     for o in overrides {
         set_keys.push(
             apply_override(&mut tree, o).map_err(|m| InputError::new(format!("--set {o}"), m))?,
         );
     }
-    let config: StageConfig = deserialize_tracked(tree, &locator, &set_keys)?;
+    let config: StageConfig = deserialize_tracked(tree, &sources, &set_keys)?;
     config
         .validate()
-        .map_err(|e| param_error(&locator, &e, &set_keys))?;
+        .map_err(|e| param_error(&sources, &e, &set_keys))?;
     Ok(LoadedStage {
         config,
         source: source.to_string(),
         file: file.to_string(),
         overrides: overrides.to_vec(),
+        referenced: sources.referenced_files(),
+        composed,
     })
 }
 
@@ -87,7 +117,7 @@ pub fn check_stage(path: &Path) -> Result<StageConfig, InputError> {
 
 /// The error about key `path`: located in the file, or naming the `--set` that put the value
 /// there.
-fn located(locator: &Locator, path: &str, message: &str, set_keys: &[Override]) -> InputError {
+fn located(locator: &Sources, path: &str, message: &str, set_keys: &[Override]) -> InputError {
     let e = locator.error(path, message);
     // The override set this key, a table around it, or a key of this table.
     let covers = |outer: &str, inner: &str| {
@@ -112,7 +142,7 @@ fn located(locator: &Locator, path: &str, message: &str, set_keys: &[Override]) 
     }
 }
 
-fn param_error(locator: &Locator, e: &ParamError, set_keys: &[Override]) -> InputError {
+fn param_error(locator: &Sources, e: &ParamError, set_keys: &[Override]) -> InputError {
     // The carrier check runs per axis (the carrier is the axis drive's), but `substeps`
     // is a stage-level key: point at it, and say which drive needs it.
     if let Some((axis, "substeps")) = e.key.split_once('.') {
@@ -127,7 +157,7 @@ fn param_error(locator: &Locator, e: &ParamError, set_keys: &[Override]) -> Inpu
 /// standard error), so `--set x.friction.type=coulomb` works on a LuGre table.
 fn deserialize_tracked(
     mut tree: toml::Table,
-    locator: &Locator,
+    locator: &Sources,
     set_keys: &[Override],
 ) -> Result<StageConfig, InputError> {
     loop {

@@ -129,7 +129,7 @@ impl Locator {
     /// the text; "missing field `f`" names `path.f` and points at the table.
     pub fn error(&self, path: &str, message: &str) -> InputError {
         let message = message.trim();
-        let completed = self.complete_unknown_field(path, message);
+        let completed = self.completed_path(path, message);
         let path = completed.as_deref().unwrap_or(path);
         let (text, allowed) = split_allowed(message);
         let key = match missing_field(&text) {
@@ -148,10 +148,23 @@ impl Locator {
         e.at(line, column)
     }
 
+    /// Whether the text writes the key (or array element) `path`.
+    pub fn has_key(&self, path: &str) -> bool {
+        self.keys.iter().any(|(p, _)| p == path)
+    }
+
+    /// 1-based line and column of the key `path`, if the text writes it.
+    pub fn position_of(&self, path: &str) -> Option<(usize, usize)> {
+        self.keys
+            .iter()
+            .find(|(p, _)| p == path)
+            .map(|(_, o)| self.line_col(*o))
+    }
+
     /// For "unknown field `f`" at a table's `path`: the full path of the key `f` in the
     /// text below `path` (`axis[0].motor.modes.oblique.f`), else `path.f`; `None` when the
     /// path already ends in `f` or the message is another one.
-    fn complete_unknown_field(&self, path: &str, message: &str) -> Option<String> {
+    pub fn completed_path(&self, path: &str, message: &str) -> Option<String> {
         let field = message.strip_prefix("unknown field `")?.split('`').next()?;
         if path == field || path.ends_with(&format!(".{field}")) {
             return None;

@@ -74,5 +74,6 @@ mod stack_non_orthogonality;
 mod stack_reaction_load;
 mod stack_rotary;
 mod stack_single_axis;
+mod stage_compose;
 mod stage_errors;
 mod trajectory_metrics;

@@ -199,7 +199,7 @@ impl Sinks {
         let mcap = match mcap {
             Some(staged) => {
                 let info = RunInfo {
-                    stage_toml: stage.source.clone(),
+                    stage_toml: stage.self_contained_source(),
                     command_line: command_line(),
                     version: env!("CARGO_PKG_VERSION").to_string(),
                     seed,

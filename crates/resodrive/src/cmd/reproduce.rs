@@ -160,8 +160,9 @@ pub fn run(args: Args) -> Result<(), Error> {
 
     let sounds = write_sounds(&args.out, &mut outcome)?;
     let figure_errors = figures::draw_all(&args.out, &outcome);
+    let stage_text = plan.stage.self_contained_source();
     let inputs = report::ReportInputs {
-        stage_source: &plan.stage.source,
+        stage_source: &stage_text,
         invocation: &invocation(&args, &stage),
         sounds,
         figure_errors,
