@@ -13,19 +13,16 @@ use stack_support::{axis, one_moving, run, stage, workspace_root};
 const G: f64 = 9.81;
 
 /// Holding force of the unpowered z axis [N]: tip stiction at N = 2F_p (no voltage, eq. 2)
-/// plus guide stiction at its preload (a vertical guide bears no weight), from the file.
+/// plus guide stiction at its preload (a vertical guide bears no weight), from the stage as
+/// loaded (its tables come from the single-axis preset by reference).
 fn holding_force_n() -> f64 {
-    let text = std::fs::read_to_string(workspace_root().join("stages/xyz-stack.toml")).unwrap();
-    let doc: toml::Table = toml::from_str(&text).unwrap();
-    let z = doc["axis"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|a| a["name"].as_str() == Some("z"))
-        .unwrap();
-    let f = |t: &str, k: &str| z[t][k].as_float().unwrap();
-    f("friction", "mu_static") * 2.0 * f("motor", "preload_n")
-        + f("guide_friction", "mu_static") * z["guide_preload_n"].as_float().unwrap()
+    fn key<T: serde::Serialize>(table: &T, k: &str) -> f64 {
+        serde_json::to_value(table).unwrap()[k].as_f64().unwrap()
+    }
+    let st = stage("xyz-stack.toml", &[]);
+    let z = &st.axes[axis(&st, "z")];
+    key(&z.friction, "mu_static") * 2.0 * key(&z.motor, "preload_n")
+        + key(&z.guide_friction, "mu_static") * z.guide_preload_n
 }
 
 /// Payload mass that makes the z axis' weight `fraction` of its holding force [kg].

@@ -232,11 +232,16 @@ fn the_stacked_presets_share_the_single_axis_plugins() {
                 "controller",
                 "encoder",
             ] {
-                assert_eq!(
-                    axis[table], base[table],
-                    "{preset} {} {table}",
-                    axis["name"]
-                );
+                let mut own = axis[table].clone();
+                let mut shared = base[table].clone();
+                // The one key a preset changes on purpose (the file says why): the vertical
+                // z of the XYZ stack lifts its load only with the per-pulse contact.
+                if preset == "xyz-stack.toml" && axis["name"] == "z" && table == "motor" {
+                    assert_eq!(own["normal_load"], "gated");
+                    own["normal_load"] = serde_json::Value::Null;
+                    shared["normal_load"] = serde_json::Value::Null;
+                }
+                assert_eq!(own, shared, "{preset} {} {table}", axis["name"]);
             }
         }
     }
