@@ -79,6 +79,8 @@ mod stack_rapier_multibody;
 mod stack_reaction_load;
 mod stack_rotary;
 mod stack_single_axis;
+mod stage_compose;
+mod stage_errors;
 mod sweep_bad_input;
 mod sweep_failures;
 mod sweep_merge_checks;
