@@ -216,6 +216,68 @@ impl LuGre {
         Some((d.mul_add(phi, z), d.mul_add(k, s)))
     }
 
+    /// One step of the law in the textbook form of MODEL.md §4, what [`FrictionLaw::step`]
+    /// (with its slow-sliding polynomials, hoisted reciprocals and fused products) is held to
+    /// (`step_matches_the_textbook_form`): with `v` frozen over the step,
+    ///
+    /// ```text
+    /// g     = F_c + (F_s − F_c) exp(−(|v|/v_s)^δ)         F_s = μs N, F_c = μd N
+    /// z_ss  = sgn(v) g/σ0,   a = σ0 |v| h/g                (ż = σ0|v|/g · (z_ss − z))
+    /// z⁺    = z_ss + (z − z_ss) e^{−a}                     exact end of the step
+    /// z̄     = z + (z_ss − z) a ψ(a)                       exact mean over it,
+    ///         ψ(a) = (a − 1 + e^{−a})/a² = Σ_k (−a)^k/(k + 2)!
+    /// F     = σ0 z̄ + σ1 (z⁺ − z)/h + σ2 v                  the step-mean force
+    /// ```
+    ///
+    /// with the same bounds on the state: `N ≤ 0` lifts the contact off (`F = 0`, `z = 0`),
+    /// a falling load limits `|z| ≤ F_s/σ0`, `v = 0` leaves `z` alone. The increments
+    /// `z⁺ − z` and `z̄ − z` are formed from `z_ss − z` (not by subtracting `z`), so the
+    /// damping term σ1(z⁺ − z)/h, ~1e6 times σ0 z at a substep of 0.2 µs, does not round at
+    /// ulp(z). Never stuck.
+    pub fn step_textbook(&mut self, input: &ContactInput) -> ContactOutput {
+        let (v, n, h) = (input.velocity_m_s, input.normal_load_n, input.dt_s);
+        if !(n > 0.0) {
+            self.z = 0.0;
+            return ContactOutput::default();
+        }
+        let (f_s, f_c) = (self.mu_static * n, self.mu_dynamic * n);
+        let (sigma0, sigma1, sigma2) = (
+            self.sigma0_n_per_m,
+            self.sigma1_n_s_per_m,
+            self.sigma2_n_s_per_m,
+        );
+        let z = self.z.clamp(-f_s / sigma0, f_s / sigma0);
+        if v == 0.0 {
+            self.z = z;
+            return ContactOutput {
+                friction_force_n: sigma0 * z,
+                stuck: false,
+            };
+        }
+        let stribeck = (v.abs() / self.stribeck_velocity_m_s).powf(self.stribeck_exponent);
+        let g = f_c + (f_s - f_c) * (-stribeck).exp();
+        let z_ss = v.signum() * g / sigma0;
+        let a = sigma0 * v.abs() * h / g;
+        let psi = if a < 1.0 {
+            // The series (its terms fall by a/(k + 3) each: 24 terms reach 1/26! < 3e-27).
+            let (mut sum, mut term) = (0.0, 0.5);
+            for k in 0..24 {
+                sum += term;
+                term *= -a / (k + 3) as Real;
+            }
+            sum
+        } else {
+            (a + (-a).exp_m1()) / (a * a)
+        };
+        let to_end = -(z_ss - z) * (-a).exp_m1(); // z⁺ − z = (z_ss − z)(1 − e^{−a})
+        let to_mean = (z_ss - z) * a * psi; // z̄ − z
+        self.z = z + to_end;
+        ContactOutput {
+            friction_force_n: sigma0 * (z + to_mean) + sigma1 * to_end / h + sigma2 * v,
+            stuck: false,
+        }
+    }
+
     /// Sets the bristle deflection z [m] (e.g. to start a test from a loaded state).
     pub fn set_deflection(&mut self, z_m: Real) {
         self.z = z_m;
@@ -415,27 +477,28 @@ mod tests {
         assert!(slow.w_max > 0.0 && slow.w_mid == slow.w_max);
     }
 
-    /// The slow step against the textbook frozen-v solution (z_ss, e^{−a} from libm, the
-    /// step mean from ψ's series), over random slow velocities (half in the cubic's range,
-    /// half in the series' middle range), deflections around z_ss, loads and both
+    /// The law's step (slow-sliding polynomials, general path) against its textbook form
+    /// [`LuGre::step_textbook`] (z_ss, e^{−a} from libm, ψ's series), over random slow
+    /// velocities (a third in the cubic's range, a third in the series' middle range), fast
+    /// ones (v_s/8–10 v_s, above the series' range: the general path), deflections around z_ss, loads and both
     /// directions: force and end deflection within 1e-13 of the terms that make them up.
-    /// Samples where `a` reaches 2⁻¹³ (fast enough in the middle range) take the general
-    /// path (1 417 as drawn) and are held to the same bound: the two paths agree across the
-    /// switch. (The general path's damping term taken from `z_end − z`, which rounds at
-    /// ulp(z), fails it by 1e-13 N on 0.98 N.)
+    /// Middle-range samples where `a` reaches 2⁻¹³ take the general path and are held to the
+    /// same bound: the two paths agree across the switch. (The general path's damping term
+    /// taken from `z_end − z`, which rounds at ulp(z), fails it by 1e-13 N on 0.98 N.)
     #[test]
-    fn slow_step_matches_the_exact_solution() {
+    fn step_matches_the_textbook_form() {
         let mut seed = 0x2545_f491_4f6c_dd1d;
         let h = 1.0 / (20_000.0 * 256.0);
-        let (mut taken_mid, mut general) = (0, 0);
-        for k in 0..20_000 {
+        let (mut slow_mid, mut general) = (0, 0);
+        for k in 0..30_000 {
             let mut lugre = law(0.3, 0.2, 1e-3);
             let n = 2.0 + 18.0 * uniform(&mut seed);
             let slow = lugre.slow_constants(h);
-            let speed = if k % 2 == 0 {
-                slow.w_max.sqrt() * 10.0_f64.powf(-6.0 * uniform(&mut seed))
-            } else {
-                (slow.w_max + (slow.w_mid - slow.w_max) * uniform(&mut seed)).sqrt()
+            let speed = match k % 3 {
+                0 => slow.w_max.sqrt() * 10.0_f64.powf(-6.0 * uniform(&mut seed)),
+                1 => (slow.w_max + (slow.w_mid - slow.w_max) * uniform(&mut seed)).sqrt(),
+                // v_s·10^(−0.9…1): from just above the series' range (v_s/8) to 10 v_s.
+                _ => 1e-3 * 10.0_f64.powf(-0.9 + 1.9 * uniform(&mut seed)),
             };
             let v = if uniform(&mut seed) < 0.5 {
                 -speed
@@ -447,39 +510,39 @@ mod tests {
             let z_ss = g.copysign(v) / 1e7;
             let z = z_ss * (0.5 + uniform(&mut seed));
             lugre.z = z;
+            let mut textbook = lugre.clone();
             let z = limit(z, n * (0.3 / 1e7)); // as the law: |z| ≤ F_s/σ0
-            let out = lugre.step(&ContactInput {
+            let input = ContactInput {
                 velocity_m_s: v,
                 normal_load_n: n,
                 applied_force_n: 0.0,
                 mass_kg: 0.3,
                 dt_s: h,
-            });
+            };
+            let out = lugre.step(&input);
+            let want = textbook.step_textbook(&input);
             let a = 1e7 * speed * h / g;
-            if a >= SMALL_ARGUMENT {
+            if a >= SMALL_ARGUMENT || speed * speed >= slow.w_mid {
                 general += 1;
             } else {
-                taken_mid += usize::from(speed * speed >= slow.w_max);
+                slow_mid += usize::from(speed * speed >= slow.w_max);
             }
-            let phi = -(-a).exp_m1() / a;
-            let psi = 0.5 - a / 6.0 + a * a / 24.0 - a * a * a / 120.0 + a.powi(4) / 720.0;
             let gap = z_ss - z;
-            let z_end = z + gap * a * phi;
-            // The mean and the rate from their increments (z_end − z would round at ulp(z)).
-            let force = 1e7 * (z + gap * a * psi) + (3.5e3 / h) * (gap * a * phi) + 20.0 * v;
-            let scale = 1e7 * z.abs() + (3.5e3 / h) * (gap * a).abs() + 20.0 * speed;
+            let scale = 1e7 * z.abs() + (3.5e3 / h) * (gap * a).abs().min(gap.abs()) + 20.0 * speed;
             assert!(
-                (out.friction_force_n - force).abs() <= 1e-13 * scale,
-                "v = {v}, z = {z}: {} vs {force}",
-                out.friction_force_n
+                (out.friction_force_n - want.friction_force_n).abs() <= 1e-13 * scale,
+                "v = {v}, z = {z}: {} vs {}",
+                out.friction_force_n,
+                want.friction_force_n
             );
-            assert!((lugre.z - z_end).abs() <= 1e-13 * (z.abs() + (gap * a).abs()));
+            let z_scale = z.abs() + (gap * a).abs().min(gap.abs());
+            assert!((lugre.z - textbook.z).abs() <= 1e-13 * z_scale);
         }
-        // Every cubic-range sample is slow (a < 2⁻¹³ there for these loads), and so are most
-        // of the middle range's (8 583 of 10 000 as drawn); the rest take the general path.
+        // Most of the middle range is slow (a < 2⁻¹³ there for these loads), the rest and
+        // every fast sample take the general path.
         assert!(
-            taken_mid >= 5_000 && general >= 1_000,
-            "{taken_mid} slow, {general} general in the middle range"
+            slow_mid >= 5_000 && general >= 10_000,
+            "{slow_mid} slow, {general} general in the middle and fast ranges"
         );
     }
 }
