@@ -125,8 +125,7 @@ impl Cx {
 
     /// `|z|` as `√(re² + im²)`: within 3 ulp of [`Cx::abs`] (`hypot`, a libm call several
     /// times dearer) for every value a force takes (no overflow below 1e150 N); for the
-    /// per-substep envelopes (issue 7; `modulus_within_three_ulp_of_hypot` test).
-    #[cfg(test)]
+    /// per-substep envelopes (`modulus_within_three_ulp_of_hypot` test).
     pub fn modulus(self) -> Real {
         (self.re * self.re + self.im * self.im).sqrt()
     }
@@ -704,7 +703,6 @@ impl ModeBank {
     /// Lumped-model sums at the current grid point (the per-substep reference of
     /// [`ModeBank::grid_sums`]): `(w_x of electrode A, w_x of electrode B,
     /// w_y)` [N] (MODEL.md §2; the tangential parts unsigned, per electrode).
-    #[cfg(test)]
     pub fn lumped(&self) -> (Real, Real, Real) {
         let (mut wx_a, mut wx_b, mut wy) = (0.0, 0.0, 0.0);
         for o in &self.osc[..self.live] {
@@ -724,7 +722,6 @@ impl ModeBank {
     /// the same on electrode B, and `|Σ c_y p|`, where `p` is each mode's rotating phasor.
     /// The modulus of the sum is the instantaneous envelope of the superposed tones (it beats
     /// at f2 − f1 for DSDF); the mean of a half-wave-rectified carrier of envelope E is E/π.
-    #[cfg(test)]
     pub fn lumped_envelopes(&self) -> (Real, Real, Real) {
         let (mut za, mut zb, mut zy) = (Cx::new(0.0, 0.0), Cx::new(0.0, 0.0), Cx::new(0.0, 0.0));
         for o in &self.osc[..self.live] {

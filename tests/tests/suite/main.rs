@@ -46,6 +46,7 @@ mod inertia_step;
 mod motor_breakaway;
 mod motor_config;
 mod motor_modes;
+mod motor_reference;
 mod motor_rocking;
 mod motor_texture;
 mod motor_tip;

@@ -223,12 +223,12 @@ impl ResonantPlate {
         };
         // 2. The slider, substep by substep (the only serial chain).
         //
-        // Held runs: once a substep has been held from rest by a
-        // drive law with Karnopp holding (`FrictionLaw::holding_capacity_n`) and the guide
-        // carried nothing, every following substep whose push stays within the capacity is
-        // known without calling the laws: friction = push, guide 0, the slider at rest. The
-        // run takes exactly the values `Slider::step` would (`Slider::hold`; perf_dispatch test:
-        // bit for bit against a law that declines the shortcut), at a fraction of the cost.
+        // Held runs: once a substep has been held from rest by a drive law with Karnopp
+        // holding (`FrictionLaw::holding_capacity_n`) and the guide carried nothing, every
+        // following substep whose push stays within the capacity is known without calling
+        // the laws: friction = push, guide 0, the slider at rest. The run takes exactly the
+        // values `Slider::step` would (`Slider::hold`; perf_dispatch test: bit for bit
+        // against a law that declines the shortcut), at a fraction of the cost.
         // The loop stores each substep's drive friction (in `moment`) and guide friction; their
         // sums and the moments follow in vectorized passes after it.
         let (moment, guide_n) = (&mut moment[..n], &mut guide_n[..n]);
@@ -265,7 +265,7 @@ impl ResonantPlate {
                             state,
                             &step,
                             f_acx,
-                            load,
+                            normal[j],
                             shown,
                         ));
                     }

@@ -40,8 +40,8 @@
 //! force onto the slider, the slider makes a microscopic movement", Sec. III-A); breakaway
 //! at `F_acx = 2F_pμs/(1+μs)` (eqs. 2, 4). `normal_load = "signed"`: `F_acx = s·w_x`,
 //! `N = max(0, 2F_p − w_y)`: the tip also pulls back while it presses (a ratchet: forward
-//! breakaway `2F_pμs/(1+μs)`, backward `2F_pμs/(1−μs)`). The presets use `rectified`,
-//! the reading under which the paper's eqs. 2–7 are derived.
+//! breakaway `2F_pμs/(1+μs)`, backward `2F_pμs/(1−μs)`). `rectified` is the reading under
+//! which the paper's eqs. 2–7 are derived; each preset says which reading it uses and why.
 //!
 //! # Tip-contact sign convention
 //!
@@ -51,6 +51,7 @@
 //! moves forward. ψ > 0 reverses the thrust; ψ = 0 (a straight oblique line) gives none.
 
 mod lumped;
+mod reference;
 mod tip;
 
 use crate::contact::{NormalContact, TipBody};

@@ -1,0 +1,571 @@
+//! The lumped contact's fast kernel (`resonant_plate/lumped.rs`: grid tables, held runs, the
+//! cycle's rocking map, lane sums, AVX2/FMA builds) against the plain substep loop of
+//! `resonant_plate/reference.rs`, over random stages: waveforms (one or two tones, amplitude
+//! steps, silent cycles, electrode switches), mode Q and detuning, the five friction laws at
+//! the tip, a Coulomb or Stribeck guide, texture, scatter and direction asymmetry, the four
+//! readings of eq. 2, moving mass, external force, guide load and hard stops.
+//!
+//! Every substep's position, velocity, drive force, normal load, tip and guide friction and
+//! rocking angle, and every cycle's outputs, must agree within the bounds below. The fast
+//! kernel runs through `MotorModel::integrate_cycle` (its law dispatch and kernel table),
+//! with and without a substep probe; the two must be bit-identical.
+//!
+//! # The bounds, and why
+//!
+//! The two computations differ only in rounding: the mode readings come from power tables
+//! re-anchored every 16 substeps in the kernel and from a 256-step recurrence in the
+//! reference (≈ 1e-13 of the amplitude apart after a cycle; `grid_matches_the_recurrence`
+//! allows 1.5e-11 N on 10 N), the carrier mean E·(1/π) against E/π (1 ulp), fused against
+//! unfused velocity updates, the cycle's rocking map (expm3, then n products summed in
+//! lanes) against a closed-form substep step, lane sums against running sums. So
+//! - forces agree within `FORCE_REL` of the force scale `a_max + 2F_p + |F_ext|`; the drive
+//!   law's friction in addition within its sensitivity to the state it reads, which differs
+//!   between the loops by (δx, δv): `K_x δx + K_v δv` ([`law_sensitivity`]: bristle
+//!   stiffness, the texture's and scatter's slope, damping, the Stribeck slope);
+//! - the velocity is the integral of force over mass: within `FORCE_REL` of the velocity
+//!   the force scale produces over the time elapsed, `scale·t/m`, plus `ULPS` ulp of |v|;
+//! - the position within `FORCE_REL` of `scale·t²/(2m)` plus `ULPS` ulp of |x|;
+//! - the rocking angle within `ANGLE_REL` of the static angle under the force scale,
+//!   `scale·(d − w/2)/k_θ`, and the cycle-mean tip velocity within `ANGLE_REL` of that
+//!   angle's change over one cycle, ·l/2/T.
+//!
+//! Measured over three runs of 3000 random cases (`PROPTEST_CASES=3000
+//! MOTOR_REFERENCE_WORST=1`, `--nocapture`, printing the worst ratio to the bound per
+//! quantity): drive force and normal load ≤ 2.4e-14 of the scale, guide friction ≤ 1e-12,
+//! cycle means ≤ 1.3e-13, velocity ≤ 1.4e-14 and position ≤ 2.4e-13 of their scales,
+//! angle ≤ 6e-14, tip velocity ≤ 1.1e-14; the drive friction reaches 0.97 of its bound
+//! where the texture is steepest (a texture of 20 nm wavelength turns δx ≈ 6e-18 m into a
+//! relative level change of 4e-10), 0.1 elsewhere. The bounds are far below any physical
+//! effect (2e-11 of 40 N is 0.8 pN) and far above what an error in either loop gives: a
+//! held run that checks the drive law's capacity against the push without the external
+//! force fails at once (5.8 N against 2.2 N), as do a wrong sign, a missed factor or a
+//! reordered substep (1e-3 to 1 of the scale).
+
+use proptest::prelude::*;
+use resodrive::core::{
+    AxisState, Electrode, ModeDirection, Real, ServoClock, SubstepFrame, Tone, Waveform,
+};
+use resodrive::friction::FrictionLaw;
+use resodrive::motor::{
+    Contacts, CycleInput, CycleOutput, ModeResonance, Modes, MotorModel, NormalLoad, ResonantPlate,
+    SubstepProbe, TravelLimits,
+};
+
+/// Relative bound on forces, velocity and position (see the module docs).
+const FORCE_REL: Real = 2e-11;
+/// Relative bound on the rocking angle and the tip velocity (see the module docs).
+const ANGLE_REL: Real = 1e-10;
+/// Rounding of the state itself [ulp].
+const ULPS: Real = 8.0;
+
+/// Texture wavelength and scatter correlation length [m]: short, so that both vary within
+/// the short travels of a case.
+const TEXTURE_WAVELENGTH_M: Real = 20e-9;
+const SCATTER_LENGTH_M: Real = 30e-9;
+
+/// Servo cycles per case.
+const CYCLES: usize = 12;
+
+#[derive(Default)]
+struct Frames(Vec<SubstepFrame>);
+
+impl SubstepProbe for Frames {
+    fn wants_substeps(&self) -> bool {
+        true
+    }
+    fn substep(&mut self, frame: &SubstepFrame) {
+        self.0.push(*frame);
+    }
+}
+
+/// One random stage and drive history.
+#[derive(Clone, Debug)]
+struct Case {
+    reading: NormalLoad,
+    law: usize,
+    stribeck_guide: bool,
+    mu_static: Real,
+    mu_ratio: Real,
+    q_oblique: Real,
+    detune_hz: Real,
+    q_tangential: Real,
+    texture: Real,
+    scatter: Real,
+    asymmetry: Real,
+    damping_ratio: Real,
+    mass_kg: Real,
+    external_n: Real,
+    guide_load_n: Real,
+    travel_m: Option<Real>,
+    start_m: Real,
+    substeps: u32,
+    f1_hz: Real,
+    phases: (Real, Real),
+    two_tones: bool,
+    /// Per cycle: oblique amplitude, tangential amplitude (fractions of a_max), electrode B.
+    cycles: Vec<(Real, Real, bool)>,
+    seed: u64,
+}
+
+fn amplitude() -> impl Strategy<Value = Real> {
+    prop_oneof![1 => Just(0.0), 1 => Just(1.0), 4 => 0.0..1.0]
+}
+
+fn case() -> impl Strategy<Value = Case> {
+    let stage = (
+        prop_oneof![
+            Just(NormalLoad::Rectified),
+            Just(NormalLoad::Signed),
+            Just(NormalLoad::Gated),
+            Just(NormalLoad::Averaged)
+        ],
+        0usize..5,
+        any::<bool>(),
+        0.15..0.45,
+        0.4..0.95,
+        prop_oneof![Just(0.0), 20.0..400.0],
+        -2e3..2e3,
+        prop_oneof![Just(0.0), 20.0..400.0],
+        prop_oneof![Just(0.0), 0.0..0.2],
+        prop_oneof![Just(0.0), 0.0..0.2],
+        prop_oneof![Just(0.0), -0.3..0.3],
+        0.0..0.3,
+    );
+    let load = (
+        0.05..1.0,
+        prop_oneof![Just(0.0), -4.0..4.0],
+        prop_oneof![Just(0.0), 0.0..40.0],
+        prop_oneof![Just(None), (50e-9..2e-6).prop_map(Some)],
+        -1.0..1.0,
+        prop_oneof![Just(256u32), Just(160u32)],
+        150e3..160e3,
+        (0.0..6.3, 0.0..6.3),
+        any::<bool>(),
+        prop::collection::vec(
+            (amplitude(), amplitude(), prop::bool::weighted(0.2)),
+            CYCLES,
+        ),
+        any::<u64>(),
+    );
+    (stage, load).prop_map(|(s, l)| Case {
+        reading: s.0,
+        law: s.1,
+        stribeck_guide: s.2,
+        mu_static: s.3,
+        mu_ratio: s.4,
+        q_oblique: s.5,
+        detune_hz: s.6,
+        q_tangential: s.7,
+        texture: s.8,
+        scatter: s.9,
+        asymmetry: s.10,
+        damping_ratio: s.11,
+        mass_kg: l.0,
+        external_n: l.1,
+        guide_load_n: l.2,
+        travel_m: l.3,
+        start_m: l.4,
+        substeps: l.5,
+        f1_hz: l.6,
+        phases: l.7,
+        two_tones: l.8,
+        cycles: l.9,
+        seed: l.10,
+    })
+}
+
+/// The drive-contact law of a case (levels from μs, μd = ratio·μs).
+fn drive_law(c: &Case) -> Box<dyn FrictionLaw> {
+    let (ms, md) = (c.mu_static, c.mu_static * c.mu_ratio);
+    let text = match c.law {
+        0 => format!(
+            "type = \"coulomb\"\nmu_static = {ms}\nmu_dynamic = {md}\nsigma2_n_s_per_m = 0.5"
+        ),
+        1 => format!(
+            "type = \"stribeck\"\nmu_static = {ms}\nmu_dynamic = {md}\nstribeck_velocity_m_s = 1e-4\n\
+             stribeck_exponent = 2.0\nsigma2_n_s_per_m = 0.5"
+        ),
+        2 => format!(
+            "type = \"lugre\"\nmu_static = {ms}\nmu_dynamic = {md}\nsigma0_n_per_m = 1e7\n\
+             sigma1_n_s_per_m = 50.0\nsigma2_n_s_per_m = 0.5\nstribeck_velocity_m_s = 1e-4\n\
+             stribeck_exponent = 2.0"
+        ),
+        3 => format!(
+            "type = \"dahl\"\nmu_dynamic = {md}\nsigma0_n_per_m = 1e7\ndahl_exponent = 1.0\n\
+             sigma2_n_s_per_m = 0.5"
+        ),
+        _ => format!(
+            "type = \"gms\"\nmu_static = {ms}\nmu_dynamic = {md}\nstribeck_velocity_m_s = 1e-4\n\
+             stribeck_exponent = 2.0\nsigma2_n_s_per_m = 0.5\n\
+             element_stiffness_n_per_m = [6e6, 3e6, 1e6]\n\
+             element_capacity_fractions = [0.2, 0.3, 0.5]\n\
+             element_damping_n_s_per_m = [30.0, 15.0, 5.0]\nattraction_velocity_m_s = 1e-4"
+        ),
+    };
+    let law: Box<dyn FrictionLaw> = toml::from_str(&text).expect("a valid friction table");
+    law.validate().expect("valid law");
+    law
+}
+
+fn guide_law(c: &Case) -> Box<dyn FrictionLaw> {
+    let text = if c.stribeck_guide {
+        "type = \"stribeck\"\nmu_static = 0.005\nmu_dynamic = 0.003\nstribeck_velocity_m_s = 1e-4\n\
+         stribeck_exponent = 2.0\nsigma2_n_s_per_m = 0.1"
+    } else {
+        "type = \"coulomb\"\nmu_static = 0.004\nmu_dynamic = 0.003\nsigma2_n_s_per_m = 0.0"
+    };
+    toml::from_str(text).expect("a valid friction table")
+}
+
+fn motor(c: &Case) -> ResonantPlate {
+    let mut m = ResonantPlate::default();
+    m.normal_load = c.reading;
+    m.modes = Modes {
+        oblique: ModeResonance {
+            resonance_hz: Some(c.f1_hz + c.detune_hz),
+            q: c.q_oblique,
+        },
+        tangential: ModeResonance {
+            resonance_hz: None,
+            q: c.q_tangential,
+        },
+    };
+    m.texture_amplitude = c.texture;
+    m.texture_wavelength_m = TEXTURE_WAVELENGTH_M;
+    m.scatter = c.scatter;
+    m.scatter_length_m = SCATTER_LENGTH_M;
+    m.direction_asymmetry = c.asymmetry;
+    m.rocking_damping_ratio = c.damping_ratio;
+    m.reset(c.seed);
+    m
+}
+
+fn waveform(c: &Case, k: usize, a_max: Real) -> Waveform {
+    let (a1, a2, reverse) = c.cycles[k];
+    let mut w = Waveform::silent();
+    w.electrode = if reverse {
+        Electrode::Reverse
+    } else {
+        Electrode::Forward
+    };
+    w.push(Tone {
+        amplitude_n: a1 * a_max,
+        frequency_hz: c.f1_hz,
+        phase_rad: c.phases.0,
+        mode: ModeDirection::OBLIQUE,
+    });
+    if c.two_tones {
+        w.push(Tone {
+            amplitude_n: a2 * a_max,
+            frequency_hz: c.f1_hz + 20e3,
+            phase_rad: c.phases.1,
+            mode: ModeDirection::TANGENTIAL,
+        });
+    }
+    w
+}
+
+/// Upper bounds on how much the drive law's force changes with the slider's position and
+/// velocity at these parameters, `(K_x [N/m], K_v [N s/m])`, for normal loads up to
+/// `load_n`: for K_x the bristle stiffness σ0 (LuGre, Dahl; Σk_i for GMS) and the friction
+/// levels' slope along the texture and scatter; for K_v the
+/// viscous σ2; the bristle damping σ1 (LuGre; Σc_i for GMS) times the largest |∂ż/∂v| of
+/// `ż = v − σ0|v|z/g(v)`, `1 + F_s/F_c + (F_s/F_c)·(2/e)(F_s − F_c)/F_c < 7` for
+/// μd/μs ≥ 0.4; and the Stribeck curve's steepest slope (Stribeck, GMS),
+/// `(F_s − F_c)·max 2u e^{−u²}/v_s = (F_s − F_c)·√2 e^{−1/2}/v_s` (δ = 2).
+fn law_sensitivity(c: &Case, load_n: Real) -> (Real, Real) {
+    let levels = 1.0 + c.texture + 4.0 * c.scatter + c.asymmetry.abs(); // friction_factor's reach
+    let n = load_n * levels;
+    let (ms, md) = (c.mu_static, c.mu_static * c.mu_ratio);
+    let stribeck = (ms - md) * n * 2.0_f64.sqrt() * (-0.5_f64).exp() / 1e-4;
+    // The friction levels follow the texture and scatter along x: at most μs N times their
+    // steepest slope, 2πA/λ for the sine, 4·√2 S/L for the scatter profile (its slope's
+    // RMS is √2 S/L for the autocorrelation exp(−Δx²/L²); four of them).
+    let levels_slope = ms
+        * n
+        * (std::f64::consts::TAU * c.texture / TEXTURE_WAVELENGTH_M
+            + 4.0 * std::f64::consts::SQRT_2 * c.scatter / SCATTER_LENGTH_M);
+    let (k_x, k_v) = match c.law {
+        0 => (0.0, 0.5),
+        1 => (0.0, 0.5 + stribeck),
+        2 => (1e7, 0.5 + 50.0 * 7.0),
+        3 => (1e7, 0.5),
+        _ => (1e7, 0.5 + 50.0 * 7.0 + stribeck),
+    };
+    (k_x + levels_slope, k_v)
+}
+
+fn output_bits(o: &CycleOutput) -> [u64; 7] {
+    [
+        o.drive_force_n,
+        o.normal_load_n,
+        o.friction_n,
+        o.guide_friction_n,
+        o.reaction_force_n,
+        o.vibrator_angle_rad,
+        o.vibrator_tip_velocity_m_s,
+    ]
+    .map(Real::to_bits)
+}
+
+/// The worst ratio |difference|/bound seen per quantity (for measuring; ≤ 1 passes).
+#[derive(Default, Debug)]
+struct Worst {
+    drive: Real,
+    normal: Real,
+    friction: Real,
+    guide: Real,
+    means: Real,
+    velocity: Real,
+    position: Real,
+    angle: Real,
+    tip_velocity: Real,
+}
+
+/// Runs one case; returns the worst |difference| / (relative scale) per quantity, or the
+/// first disagreement beyond the bounds.
+fn compare(c: &Case) -> Result<Worst, String> {
+    let clock = ServoClock::new(20_000.0, c.substeps);
+    let mut fast = motor(c);
+    fast.validate(&clock)
+        .map_err(|e| format!("invalid motor: {e:?}"))?;
+    let mut quiet = fast.clone();
+    let mut reference = fast.clone();
+    let (mut d_fast, mut g_fast) = (drive_law(c), guide_law(c));
+    let (mut d_quiet, mut g_quiet) = (drive_law(c), guide_law(c));
+    let (mut d_ref, mut g_ref) = (drive_law(c), guide_law(c));
+    let travel = c
+        .travel_m
+        .map_or(TravelLimits::UNLIMITED, TravelLimits::centred);
+    let start = AxisState {
+        position_m: c.travel_m.map_or(c.start_m * 1e-6, |t| 0.5 * t * c.start_m),
+        velocity_m_s: 0.0,
+    };
+    let (mut s_fast, mut s_quiet, mut s_ref) = (start, start, start);
+    let a_max = fast.max_amplitude_n;
+    let scale_f = a_max + 2.0 * fast.preload_n + c.external_n.abs();
+    let scale_angle = scale_f * fast.rocking_lever_m() / fast.rocking_stiffness_n_m_per_rad();
+    let h = clock.substep_s();
+    let sensitivity = law_sensitivity(c, scale_f);
+    let mut worst = Worst::default();
+    for k in 0..CYCLES {
+        let w = waveform(c, k, a_max);
+        let input = CycleInput {
+            clock,
+            cycle: k as u64,
+            moving_mass_kg: c.mass_kg,
+            external_force_n: c.external_n,
+            guide_normal_load_n: c.guide_load_n,
+            travel,
+        };
+        let (mut f_fast, mut f_ref) = (Frames::default(), Frames::default());
+        // Each substep's start state in the two loops (the last frame's end state).
+        let (mut start_fast, mut start_ref) = (s_fast, s_ref);
+        let o_fast = fast.integrate_cycle(
+            &input,
+            &w,
+            &mut s_fast,
+            Contacts {
+                drive: d_fast.as_mut(),
+                guide: g_fast.as_mut(),
+            },
+            &mut f_fast,
+        );
+        let o_quiet = quiet.integrate_cycle(
+            &input,
+            &w,
+            &mut s_quiet,
+            Contacts {
+                drive: d_quiet.as_mut(),
+                guide: g_quiet.as_mut(),
+            },
+            &mut (),
+        );
+        let o_ref = reference.integrate_cycle_reference(
+            &input,
+            &w,
+            &mut s_ref,
+            Contacts {
+                drive: d_ref.as_mut(),
+                guide: g_ref.as_mut(),
+            },
+            &mut f_ref,
+        );
+        if output_bits(&o_fast) != output_bits(&o_quiet)
+            || (s_fast.position_m, s_fast.velocity_m_s)
+                != (s_quiet.position_m, s_quiet.velocity_m_s)
+        {
+            return Err(format!(
+                "cycle {k}: the kernel with a probe differs from the one without"
+            ));
+        }
+        let check = |what: &str, j: usize, got: Real, want: Real, bound: Real, slot: &mut Real| {
+            let ratio = (got - want).abs() / bound;
+            if !(ratio <= 1.0) {
+                return Err(format!(
+                    "cycle {k} substep {j}: {what} kernel {got:e} reference {want:e} (bound {bound:e})"
+                ));
+            }
+            *slot = slot.max(ratio);
+            Ok(())
+        };
+        let bound_f = FORCE_REL * scale_f;
+        for (j, (a, b)) in f_fast.0.iter().zip(&f_ref.0).enumerate() {
+            let t = (k * c.substeps as usize + j + 1) as Real * h;
+            let bound_v =
+                FORCE_REL * scale_f * t / c.mass_kg + ULPS * Real::EPSILON * b.velocity_m_s.abs();
+            let bound_x = FORCE_REL * scale_f * t * t / (2.0 * c.mass_kg)
+                + ULPS * Real::EPSILON * b.position_m.abs();
+            if a.t_s != b.t_s {
+                return Err(format!("cycle {k} substep {j}: frame times differ"));
+            }
+            check(
+                "drive force",
+                j,
+                a.drive_force_n,
+                b.drive_force_n,
+                bound_f,
+                &mut worst.drive,
+            )?;
+            check(
+                "normal load",
+                j,
+                a.normal_load_n,
+                b.normal_load_n,
+                bound_f,
+                &mut worst.normal,
+            )?;
+            // The law reads the substep's start state, which differs between the loops by
+            // (δx, δv): its force may differ by its sensitivity to them on top.
+            let (dx, dv) = (
+                (start_fast.position_m - start_ref.position_m).abs(),
+                (start_fast.velocity_m_s - start_ref.velocity_m_s).abs(),
+            );
+            check(
+                "friction",
+                j,
+                a.friction_n,
+                b.friction_n,
+                bound_f + sensitivity.0 * dx + sensitivity.1 * dv,
+                &mut worst.friction,
+            )?;
+            start_fast = AxisState {
+                position_m: a.position_m,
+                velocity_m_s: a.velocity_m_s,
+            };
+            start_ref = AxisState {
+                position_m: b.position_m,
+                velocity_m_s: b.velocity_m_s,
+            };
+            check(
+                "guide friction",
+                j,
+                a.guide_friction_n,
+                b.guide_friction_n,
+                bound_f,
+                &mut worst.guide,
+            )?;
+            check(
+                "velocity",
+                j,
+                a.velocity_m_s,
+                b.velocity_m_s,
+                bound_v,
+                &mut worst.velocity,
+            )?;
+            check(
+                "position",
+                j,
+                a.position_m,
+                b.position_m,
+                bound_x,
+                &mut worst.position,
+            )?;
+            check(
+                "rocking angle",
+                j,
+                a.vibrator_angle_rad,
+                b.vibrator_angle_rad,
+                ANGLE_REL * scale_angle,
+                &mut worst.angle,
+            )?;
+        }
+        if f_fast.0.len() != f_ref.0.len() || f_ref.0.len() != c.substeps as usize {
+            return Err(format!(
+                "cycle {k}: {} frames against {}",
+                f_fast.0.len(),
+                f_ref.0.len()
+            ));
+        }
+        let n = c.substeps as usize;
+        for (what, a, b) in [
+            (
+                "mean drive force",
+                o_fast.drive_force_n,
+                o_ref.drive_force_n,
+            ),
+            (
+                "mean normal load",
+                o_fast.normal_load_n,
+                o_ref.normal_load_n,
+            ),
+            ("mean friction", o_fast.friction_n, o_ref.friction_n),
+            (
+                "mean guide friction",
+                o_fast.guide_friction_n,
+                o_ref.guide_friction_n,
+            ),
+            (
+                "mean reaction",
+                o_fast.reaction_force_n,
+                o_ref.reaction_force_n,
+            ),
+        ] {
+            check(what, n, a, b, bound_f, &mut worst.means)?;
+        }
+        check(
+            "end angle",
+            n,
+            o_fast.vibrator_angle_rad,
+            o_ref.vibrator_angle_rad,
+            ANGLE_REL * scale_angle,
+            &mut worst.angle,
+        )?;
+        let period = clock.servo_period_s();
+        check(
+            "tip velocity",
+            n,
+            o_fast.vibrator_tip_velocity_m_s,
+            o_ref.vibrator_tip_velocity_m_s,
+            ANGLE_REL * scale_angle / period * 0.5 * fast.vibrator_length_m,
+            &mut worst.tip_velocity,
+        )?;
+        let (rf, rr) = (fast.rocking_state(), reference.rocking_state());
+        let scale_rate = scale_angle * fast.omega_n_rad_s();
+        check(
+            "end rate",
+            n,
+            rf.1,
+            rr.1,
+            ANGLE_REL * scale_rate,
+            &mut worst.angle,
+        )?;
+    }
+    Ok(worst)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    #[test]
+    fn fast_kernel_agrees_with_the_plain_substep_loop(c in case()) {
+        match compare(&c) {
+            Ok(worst) => {
+                if std::env::var_os("MOTOR_REFERENCE_WORST").is_some() {
+                    eprintln!("worst {worst:?} law {} reading {:?} q {} tex {} asym {} two {}", c.law, c.reading, c.q_oblique, c.texture + c.scatter, c.asymmetry, c.two_tones);
+                }
+            }
+            Err(e) => prop_assert!(false, "{e}"),
+        }
+    }
+}
