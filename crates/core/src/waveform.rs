@@ -100,6 +100,14 @@ pub enum WaveShape {
 }
 
 impl WaveShape {
+    /// The shape's name as a stage file spells it (`"sine"`, `"sawtooth"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            WaveShape::Sine => "sine",
+            WaveShape::Sawtooth { .. } => "sawtooth",
+        }
+    }
+
     /// Value of the unit shape at phase `phase_rad` [rad] (any real; reduced mod 2π).
     #[inline]
     pub fn value(self, phase_rad: Real) -> Real {

@@ -11,7 +11,9 @@ pub use phase::{
     envelope_x_n, envelope_y_n, mode_forces_at, relative_phase_rad, sanitize_effort,
     tone_phase_rad, tone_sin_cos, tone_value_n, wrap_pi,
 };
-pub use resodrive_core::{Electrode, MAX_TONES, ModeDirection, ServoClock, Tone, Waveform};
+pub use resodrive_core::{
+    Electrode, MAX_TONES, ModeDirection, ServoClock, Tone, WaveShape, Waveform,
+};
 use resodrive_core::{ParamError, Real};
 
 /// Turns controller effort into a waveform, once per servo cycle.
@@ -30,6 +32,13 @@ pub trait DriveScheme: std::fmt::Debug + Send + Sync {
         clock: &ServoClock,
         max_amplitude_n: Real,
     ) -> Waveform;
+
+    /// The periodic shape of the tones this scheme emits ([`WaveShape::Sine`] unless it says
+    /// otherwise), so a stage can refuse a motor that cannot read it
+    /// (`MotorModel::accepts`).
+    fn shape(&self) -> WaveShape {
+        WaveShape::Sine
+    }
 
     /// The highest frequency this scheme can emit [Hz]: the substep must resolve it.
     fn max_frequency_hz(&self, clock: &ServoClock) -> Real;

@@ -20,7 +20,7 @@ pub use modes::{ModeResonance, Modes};
 pub use resonant_plate::{ContactKind, NormalLoad, ResonantPlate};
 pub use slider::{Slider, SliderStep, TravelLimits};
 
-use resodrive_core::{AxisState, ParamError, Real, ServoClock, SubstepFrame, Waveform};
+use resodrive_core::{AxisState, ParamError, Real, ServoClock, SubstepFrame, WaveShape, Waveform};
 use resodrive_friction::FrictionLaw;
 
 /// What the rest of the stage imposes on one axis for one servo cycle (held constant).
@@ -115,6 +115,15 @@ pub trait MotorModel: std::fmt::Debug + Send + Sync {
         probe: &mut dyn SubstepProbe,
     ) -> CycleOutput;
 
+    /// Whether this motor reads waveforms of `shape` (default: every shape). A motor that
+    /// integrates its own sine oscillators, ignoring [`Waveform::shape`], returns false for
+    /// the other shapes, so a stage pairing it with such a drive is refused at load
+    /// ([`shape_mismatch`]) instead of running as if the drive were a sine.
+    fn accepts(&self, shape: &WaveShape) -> bool {
+        let _ = shape;
+        true
+    }
+
     /// Tip-force amplitude at full voltage a_max [N], handed to the drive scheme.
     fn max_amplitude_n(&self) -> Real;
 
@@ -136,4 +145,31 @@ impl Clone for Box<dyn MotorModel> {
     fn clone(&self) -> Self {
         self.clone_box()
     }
+}
+
+/// The refusal of a drive whose waveform shape the motor cannot read, or `None` when it
+/// can: names the motor, the drive (`drive_name`, its plugin name) and the shapes the
+/// motor reads. The key is the axis' `drive` table.
+pub fn shape_mismatch(
+    motor: &dyn MotorModel,
+    shape: &WaveShape,
+    drive_name: &str,
+) -> Option<ParamError> {
+    if motor.accepts(shape) {
+        return None;
+    }
+    let readable: Vec<&str> = [WaveShape::Sine, WaveShape::Sawtooth { rise_fraction: 0.9 }]
+        .iter()
+        .filter(|s| motor.accepts(s))
+        .map(|s| s.name())
+        .collect();
+    Some(ParamError::new(
+        "drive",
+        format!(
+            "drive `{drive_name}` emits {} waveforms, which motor `{}` cannot read; it reads {}: choose a drive that emits one of them",
+            shape.name(),
+            motor.typetag_name(),
+            readable.join(", ")
+        ),
+    ))
 }

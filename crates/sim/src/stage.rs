@@ -458,6 +458,12 @@ impl AxisConfig {
         ParamError::non_negative("guide_preload_n", self.guide_preload_n)?;
         self.motor.validate(clock).map_err(|e| e.within("motor"))?;
         self.drive.validate(clock).map_err(|e| e.within("drive"))?;
+        let shape = self.drive.shape();
+        if let Some(e) =
+            resodrive_motor::shape_mismatch(&*self.motor, &shape, self.drive.typetag_name())
+        {
+            return Err(e);
+        }
         let carrier = self.drive.max_frequency_hz(clock);
         let needed = clock.min_substeps_for(carrier);
         if clock.substeps < needed {

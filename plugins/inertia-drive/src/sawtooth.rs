@@ -143,6 +143,13 @@ impl DriveScheme for Sawtooth {
         waveform
     }
 
+    /// A sawtooth of rise fraction r (1 − r for a negative effort, the same wave inverted).
+    fn shape(&self) -> WaveShape {
+        WaveShape::Sawtooth {
+            rise_fraction: self.rise_fraction,
+        }
+    }
+
     /// `f / (1 − r)`: a tone as fast as the fall, so the engine's 16 substeps per carrier
     /// period become 16 substeps per fall.
     fn max_frequency_hz(&self, _clock: &ServoClock) -> Real {

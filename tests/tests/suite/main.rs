@@ -50,6 +50,7 @@ mod motor_reference;
 mod motor_rocking;
 mod motor_texture;
 mod motor_tip;
+mod motor_waveshape;
 mod perf_batch;
 mod perf_dispatch;
 mod perf_no_alloc;

@@ -60,7 +60,7 @@ use crate::rocking::{RockingCycle, RockingState, RockingZoh};
 use crate::texture::Texture;
 use crate::{Contacts, CycleInput, CycleOutput, Figure, MotorModel, SubstepProbe};
 use lumped::LumpedGrid;
-use resodrive_core::{AxisState, Electrode, ParamError, Real, ServoClock, Waveform};
+use resodrive_core::{AxisState, Electrode, ParamError, Real, ServoClock, WaveShape, Waveform};
 use resodrive_friction::{Coulomb, FrictionLaw, LuGre, Stribeck};
 use std::any::Any;
 use std::f64::consts::TAU;
@@ -523,6 +523,13 @@ impl MotorModel for ResonantPlate {
             }
         }
         self.integrate_cycle_with(input, waveform, state, drive, guide, probe)
+    }
+
+    /// Sine tones only: each tone drives a resonant mode of the plate (MODEL.md §2), whose
+    /// response is the sine at the tone's frequency; the shape of another waveform would be
+    /// ignored, not read.
+    fn accepts(&self, shape: &WaveShape) -> bool {
+        *shape == WaveShape::Sine
     }
 
     fn max_amplitude_n(&self) -> Real {
