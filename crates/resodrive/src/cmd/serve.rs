@@ -80,7 +80,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         substep_every: 0,
         force: args.force,
     };
-    let mut sinks = Sinks::open(&requests, &stage, args.seed, 0)?;
+    let mut sinks = Sinks::open(&requests, &stage, args.seed)?;
     let mut device = Device::new(DeviceSetup {
         stage: stage.config.clone(),
         drives,
