@@ -10,8 +10,8 @@ pub mod records;
 pub mod recover;
 pub mod reproduce;
 pub mod run;
-pub mod sweep;
 pub mod serve;
+pub mod sweep;
 
 use clap::{Parser, Subcommand};
 use resodrive::core::Error;

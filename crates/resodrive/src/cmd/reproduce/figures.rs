@@ -105,10 +105,18 @@ pub fn draw_all(dir: &Path, r: &Reproduction) -> Vec<String> {
         keep(figure!(dir, &p.figure, (1200, 800), draw_force, p));
     }
     if !r.results.sensitivity.is_empty() {
+        // 100 px per point label ("encoder 0.1 nm" at 12 px is ≈ 90 px), at least 1400.
+        let points = r
+            .results
+            .sensitivity
+            .iter()
+            .map(|s| (&s.parameter, &s.label))
+            .collect::<std::collections::BTreeSet<_>>()
+            .len() as u32;
         keep(figure!(
             dir,
             SENSITIVITY_FIGURE,
-            (1400, 700),
+            ((100 * points + 180).max(1400), 700),
             draw_sensitivity,
             &r.results
         ));
@@ -572,7 +580,8 @@ where
     let value = |row: &resodrive::sim::reproduce::SensitivityRow| {
         row.advantage.unwrap_or(CAP).clamp(FLOOR, CAP)
     };
-    let top = r.sensitivity.iter().map(value).fold(20.0, Real::max) * 2.0;
+    // Headroom of a decade and a half above the tallest bar keeps the legend off the bars.
+    let top = r.sensitivity.iter().map(value).fold(20.0, Real::max) * 30.0;
     let bottom = r.sensitivity.iter().map(value).fold(1.0, Real::min) / 2.0;
     let n = labels.len() as Real;
     let mut chart = ChartBuilder::on(root)
@@ -630,6 +639,16 @@ where
             .label(format!("{} mm/s", num(v)))
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], c.filled()));
     }
+    // A thin rule between parameters (μs, mass, friction law, ...) groups their points.
+    let groups: Vec<Real> = (1..labels.len())
+        .filter(|&i| labels[i].0 != labels[i - 1].0)
+        .map(|i| i as Real)
+        .collect();
+    chart.draw_series(
+        groups
+            .into_iter()
+            .map(|x| PathElement::new(vec![(x, bottom), (x, top)], BLACK.mix(0.25))),
+    )?;
     chart
         .draw_series(std::iter::once(PathElement::new(
             vec![(0.0, 10.0), (n, 10.0)],
@@ -639,6 +658,7 @@ where
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .label_font((FAMILY, 14))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
