@@ -24,7 +24,7 @@ pub struct Args {
     #[arg(long)]
     pub allow_remote: bool,
     /// Simulated seconds per wall-clock second (1: real time; 0: as fast as possible).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub speed: Real,
     /// Clients connected at once; more are refused.
     #[arg(long, default_value_t = 4)]

@@ -190,12 +190,7 @@ pub fn python() -> Command {
 /// exit status 3) fails the test, never skips it.
 pub fn read_with_python(mcap: &Path, wav: &Path) -> serde_json::Value {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("python/read_mcap.py");
-    let output = match python()
-        .arg(&script)
-        .arg(mcap)
-        .arg(wav)
-        .output()
-    {
+    let output = match python().arg(&script).arg(mcap).arg(wav).output() {
         Ok(output) => output,
         Err(e) => panic!(
             "cannot run python3 ({e}): this test needs python3 with the `mcap` package \
