@@ -12,37 +12,61 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// A running `resodrive serve`, killed if the test panics.
-struct Server {
+pub(crate) struct Server {
     child: Child,
-    addr: SocketAddr,
+    /// The GCS port.
+    pub(crate) addr: SocketAddr,
+    /// `ws://…` of the live view, with `--foxglove`.
+    pub(crate) live: Option<String>,
+    /// Its stdout, kept open so that the server never writes to a closed pipe.
+    _stdout: BufReader<std::process::ChildStdout>,
 }
 
 impl Server {
-    fn start(extra: &[&str]) -> Self {
+    /// `resodrive serve` on the XY stage at `--listen 127.0.0.1:0 --speed 0`, then `extra`.
+    pub(crate) fn start(extra: &[&str]) -> Self {
+        Self::start_at("127.0.0.1:0", "0", extra)
+    }
+
+    /// `resodrive serve` on the XY stage at `--listen listen --speed speed`, then `extra`;
+    /// waits for the address lines it prints.
+    pub(crate) fn start_at(listen: &str, speed: &str, extra: &[&str]) -> Self {
         let stage = common::workspace_root().join("stages/u781-xy.toml");
         let mut child = Command::new(common::binary())
             .arg("serve")
             .arg(&stage)
-            .args(["--listen", "127.0.0.1:0", "--speed", "0"])
+            .args(["--listen", listen, "--speed", speed])
             .args(extra)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .expect("start resodrive serve");
+        let mut stdout = BufReader::new(child.stdout.take().expect("stdout"));
         let mut line = String::new();
-        BufReader::new(child.stdout.take().expect("stdout"))
-            .read_line(&mut line)
-            .expect("first line");
+        stdout.read_line(&mut line).expect("first line");
         let addr = line
             .trim()
             .strip_prefix("listening on ")
             .and_then(|a| a.parse().ok())
             .unwrap_or_else(|| panic!("first line {line:?}"));
-        Self { child, addr }
+        let live = extra.contains(&"--foxglove").then(|| {
+            let mut line = String::new();
+            stdout.read_line(&mut line).expect("second line");
+            line.trim()
+                .strip_prefix("foxglove live view on ")
+                .unwrap_or_else(|| panic!("second line {line:?}"))
+                .to_string()
+        });
+        Self {
+            child,
+            addr,
+            live,
+            _stdout: stdout,
+        }
     }
 
-    fn connect(&self) -> Client {
+    pub(crate) fn connect(&self) -> Client {
         let stream = TcpStream::connect(self.addr).expect("connect");
         stream
             .set_read_timeout(Some(Duration::from_secs(20)))
@@ -52,9 +76,14 @@ impl Server {
 
     /// SIGTERM (through the system's `kill`: the workspace forbids `unsafe`), then the exit
     /// status and stderr.
-    fn terminate(mut self) -> (Option<i32>, String) {
+    pub(crate) fn terminate(self) -> (Option<i32>, String) {
+        self.signal("TERM")
+    }
+
+    /// `kill -NAME`, then the exit status and stderr.
+    pub(crate) fn signal(mut self, name: &str) -> (Option<i32>, String) {
         let status = Command::new("kill")
-            .args(["-TERM", &self.child.id().to_string()])
+            .args([&format!("-{name}"), &self.child.id().to_string()])
             .status()
             .expect("kill -TERM");
         assert!(status.success());
@@ -65,7 +94,7 @@ impl Server {
             }
             assert!(
                 start.elapsed() < Duration::from_secs(30),
-                "still running after SIGTERM"
+                "still running after SIG{name}"
             );
             std::thread::sleep(Duration::from_millis(20));
         };
@@ -87,17 +116,17 @@ impl Drop for Server {
     }
 }
 
-struct Client {
+pub(crate) struct Client {
     stream: TcpStream,
 }
 
 impl Client {
-    fn send(&mut self, bytes: &[u8]) {
+    pub(crate) fn send(&mut self, bytes: &[u8]) {
         self.stream.write_all(bytes).expect("send");
     }
 
     /// One complete GCS answer: up to a `\n` not preceded by a space, or a single byte.
-    fn answer(&mut self) -> String {
+    pub(crate) fn answer(&mut self) -> String {
         let mut out = Vec::new();
         let mut byte = [0u8; 1];
         loop {
@@ -117,12 +146,12 @@ impl Client {
         String::from_utf8_lossy(&out).into_owned()
     }
 
-    fn query(&mut self, line: &str) -> String {
+    pub(crate) fn query(&mut self, line: &str) -> String {
         self.send(format!("{line}\n").as_bytes());
         self.answer()
     }
 
-    fn error(&mut self) -> i32 {
+    pub(crate) fn error(&mut self) -> i32 {
         self.query("ERR?").trim().parse().expect("ERR? is a number")
     }
 }
@@ -301,4 +330,60 @@ fn a_non_loopback_address_needs_allow_remote() {
         );
         assert!(common::stderr(&out).contains(bad[0]), "{bad:?}");
     }
+}
+
+/// The simulated servo cycles `resodrive serve` reports on stderr when it stops.
+pub(crate) fn cycles_reported(stderr: &str) -> u64 {
+    stderr
+        .split(" servo cycles")
+        .next()
+        .and_then(|head| head.rsplit('(').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no servo cycle count in {stderr}"))
+}
+
+#[test]
+fn sigint_closes_cleanly_with_every_cycle_recorded_and_remote_listening_warns() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("serve");
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    let mcap = dir.join(format!("{}-sigint.mcap", std::process::id()));
+    let _ = std::fs::remove_file(&mcap);
+    let server = Server::start_at(
+        "0.0.0.0:0",
+        "0",
+        &["--allow-remote", "--mcap", mcap.to_str().unwrap()],
+    );
+    let mut client = server.connect();
+    assert_eq!(client.query("CSV?"), "2.0\n");
+    client.send(b"SVO 1 1\nRON 1 0\nMVR 1 0.01\n");
+    assert_eq!(client.error(), 0);
+    let (code, err) = server.signal("INT");
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        err.contains("warning: resodrive serve listens on 0.0.0.0:"),
+        "{err}"
+    );
+    let cycles = cycles_reported(&err);
+    assert!(cycles > 0, "{err}");
+    let bytes = std::fs::read(&mcap).expect("the MCAP is in place");
+    let summary = resodrive::record::mcap::Summary::read(&bytes)
+        .expect("summary parses")
+        .expect("a closed file has a summary");
+    let counts = &summary
+        .stats
+        .as_ref()
+        .expect("statistics")
+        .channel_message_counts;
+    let count = |topic: &str| {
+        let (id, _) = summary
+            .channels
+            .iter()
+            .find(|(_, c)| c.topic == topic)
+            .unwrap_or_else(|| panic!("no channel {topic}"));
+        counts.get(id).copied().unwrap_or(0)
+    };
+    // Every servo cycle the server simulated, on each axis, and the closing metrics.
+    assert_eq!(count("/resodrive/x/servo"), cycles);
+    assert_eq!(count("/resodrive/y/servo"), cycles);
+    assert_eq!(count("/resodrive/metrics"), 1);
 }
