@@ -1,7 +1,8 @@
 //! The kinematic chain the `/tf` topic publishes: base, one carriage per axis, payload.
 
+use crate::messages::TransformSource;
 use crate::{RecordError, RecordResult};
-use resodrive_core::Real;
+use resodrive_core::{AxisFrame, Real};
 use serde::{Deserialize, Serialize};
 
 /// How an axis moves its carriage frame relative to its parent frame.
@@ -237,6 +238,60 @@ impl Pose {
                     rotation: [u[0] * s, u[1] * s, u[2] * s, c],
                 }
             }
+        }
+    }
+}
+
+/// The chain with the latest joint positions, as `/tf` transforms: base, carriages, payload.
+pub(crate) struct ChainFrames {
+    base: Option<FixedLink>,
+    axes: Vec<(AxisLink, [Real; 3])>,
+    payload: Option<FixedLink>,
+    positions: Vec<Real>,
+}
+
+impl ChainFrames {
+    /// The chain at zero joint positions; `units` from [`KinematicChain::validate`].
+    pub(crate) fn new(chain: &KinematicChain, units: Vec<[Real; 3]>) -> Self {
+        Self {
+            base: chain.base.clone(),
+            axes: chain.axes.iter().cloned().zip(units).collect(),
+            payload: chain.payload.clone(),
+            positions: vec![0.0; chain.axes.len()],
+        }
+    }
+
+    /// Takes each axis's joint position from its servo frame.
+    pub(crate) fn update(&mut self, axes: &[AxisFrame]) {
+        for (q, frame) in self.positions.iter_mut().zip(axes) {
+            *q = frame.position_m;
+        }
+    }
+}
+
+impl TransformSource for ChainFrames {
+    fn len(&self) -> usize {
+        usize::from(self.base.is_some()) + self.axes.len() + usize::from(self.payload.is_some())
+    }
+
+    fn get(&self, mut i: usize) -> (&str, &str, Pose) {
+        if let Some(base) = &self.base {
+            if i == 0 {
+                return (
+                    &base.parent_frame_id,
+                    &base.frame_id,
+                    Pose::fixed(base.offset_m),
+                );
+            }
+            i -= 1;
+        }
+        if let Some((link, unit)) = self.axes.get(i) {
+            let pose = Pose::joint(link.joint, link.offset_m, *unit, self.positions[i]);
+            return (&link.parent_frame_id, &link.frame_id, pose);
+        }
+        match &self.payload {
+            Some(p) => (&p.parent_frame_id, &p.frame_id, Pose::fixed(p.offset_m)),
+            None => unreachable!("transform index beyond len()"),
         }
     }
 }

@@ -4,6 +4,8 @@
 //!   chunks, summary and index, `/tf` as `foxglove.FrameTransforms`).
 //! - [`CsvSink`]: the servo topic's fields, one row per servo cycle, for pandas.
 //! - [`WavSink`]: the vibrator noise signal as a 48 kHz 16-bit WAV.
+//! - [`LiveSink`]: the MCAP's servo and `/tf` messages, decimated, served live over the
+//!   Foxglove WebSocket protocol.
 //!
 //! All implement [`resodrive_core::TraceSink`]. Combine them with the tuple and `Option`
 //! impls of `TraceSink` (in `resodrive-core`): `(Option<McapSink<_>>, Option<CsvSink<_>>,
@@ -16,6 +18,7 @@ mod background;
 mod chain;
 mod csv;
 mod error;
+mod live;
 mod mcap_sink;
 mod messages;
 pub mod schemas;
@@ -25,6 +28,7 @@ pub use background::{BackgroundSink, DEFAULT_BATCH_CYCLES};
 pub use chain::{AxisLink, FixedLink, JointKind, KinematicChain};
 pub use csv::{CsvConfig, CsvSink};
 pub use error::{RecordError, RecordResult};
+pub use live::{LiveConfig, LiveSink};
 pub use mcap_sink::{
     METADATA_NAME, METRICS_TOPIC, McapConfig, McapSink, RunInfo, TF_TOPIC, servo_topic,
     substep_topic,

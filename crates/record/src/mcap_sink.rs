@@ -1,7 +1,7 @@
 //! The MCAP trace: what Foxglove and the `mcap` readers open.
 
-use crate::chain::{AxisLink, FixedLink, KinematicChain, Pose};
-use crate::messages::{self, Stamp, TransformSource, time_ns};
+use crate::chain::{ChainFrames, KinematicChain};
+use crate::messages::{self, Stamp, time_ns};
 use crate::schemas;
 use crate::{RecordError, RecordResult};
 use mcap::records::{MessageHeader, Metadata};
@@ -87,41 +87,6 @@ struct AxisChannels {
     substep: Option<u16>,
     substep_sequence: u32,
     substeps_seen: u64,
-}
-
-/// The chain with the latest joint positions, as `/tf` transforms: base, carriages, payload.
-struct ChainFrames {
-    base: Option<FixedLink>,
-    axes: Vec<(AxisLink, [Real; 3])>,
-    payload: Option<FixedLink>,
-    positions: Vec<Real>,
-}
-
-impl TransformSource for ChainFrames {
-    fn len(&self) -> usize {
-        usize::from(self.base.is_some()) + self.axes.len() + usize::from(self.payload.is_some())
-    }
-
-    fn get(&self, mut i: usize) -> (&str, &str, Pose) {
-        if let Some(base) = &self.base {
-            if i == 0 {
-                return (
-                    &base.parent_frame_id,
-                    &base.frame_id,
-                    Pose::fixed(base.offset_m),
-                );
-            }
-            i -= 1;
-        }
-        if let Some((link, unit)) = self.axes.get(i) {
-            let pose = Pose::joint(link.joint, link.offset_m, *unit, self.positions[i]);
-            return (&link.parent_frame_id, &link.frame_id, pose);
-        }
-        match &self.payload {
-            Some(p) => (&p.parent_frame_id, &p.frame_id, Pose::fixed(p.offset_m)),
-            None => unreachable!("transform index beyond len()"),
-        }
-    }
 }
 
 /// Writes a run as MCAP: JSON messages with `jsonschema` schemas, zstd chunks, summary and
@@ -240,12 +205,7 @@ impl<W: Write + Seek> McapSink<W> {
             tf_channel,
             tf_sequence: 0,
             tf_every: u64::from(config.tf_every),
-            frames: ChainFrames {
-                base: chain.base.clone(),
-                axes: chain.axes.iter().cloned().zip(units).collect(),
-                payload: chain.payload.clone(),
-                positions: vec![0.0; chain.axes.len()],
-            },
+            frames: ChainFrames::new(chain, units),
             metrics_channel,
             cycles: 0,
             last_log_time_ns: 0,
@@ -350,9 +310,7 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
             );
         }
         if self.tf_every > 0 && self.cycles.is_multiple_of(self.tf_every) {
-            for (q, frame) in self.frames.positions.iter_mut().zip(axes) {
-                *q = frame.position_m;
-            }
+            self.frames.update(axes);
             self.buf.clear();
             if let Err(e) = messages::write_frame_transforms(
                 &mut self.buf,

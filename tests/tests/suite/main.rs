@@ -65,6 +65,7 @@ mod records_cli_python;
 mod records_cli_sigint;
 mod reproduce_claims;
 mod reproduce_cli;
+mod serve_foxglove;
 mod serve_pipython;
 mod serve_robustness;
 mod stack_bad_input;

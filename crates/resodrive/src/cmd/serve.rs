@@ -1,10 +1,12 @@
-//! `resodrive serve STAGE [--listen ADDR] [--speed S] [--max-clients N] [--mcap F]`: a
-//! virtual PI C-867 speaking GCS 2.0 over TCP in front of the simulated stage
-//! (`resodrive_serve`); runs until SIGINT or SIGTERM.
+//! `resodrive serve STAGE [--listen ADDR] [--speed S] [--max-clients N] [--mcap F]
+//! [--foxglove ADDR]`: a virtual PI C-867 speaking GCS 2.0 over TCP in front of the simulated
+//! stage (`resodrive_serve`), optionally recorded and served live to Foxglove; runs until
+//! SIGINT or SIGTERM.
 
 use super::common::load;
-use super::records::{Requests, Sinks};
+use super::records::{Requests, Sinks, chain};
 use resodrive::core::{Error, Real};
+use resodrive::record::{LiveConfig, LiveSink};
 use resodrive_serve::{Device, DeviceSetup, DriveChoices, ServerOptions};
 use std::io::Write;
 use std::net::SocketAddr;
@@ -32,6 +34,11 @@ pub struct Args {
     /// Record everything the server simulates as MCAP (closed on SIGINT/SIGTERM).
     #[arg(long)]
     pub mcap: Option<PathBuf>,
+    /// Serve the servo and /tf messages live over the Foxglove WebSocket protocol on this
+    /// address (`ws://ADDR` in the Foxglove app or Lichtblick), decimated to about 100 a
+    /// second per topic; port 0 picks a free port (printed on start).
+    #[arg(long, value_name = "ADDR")]
+    pub foxglove: Option<SocketAddr>,
     /// Overwrite an existing --mcap file.
     #[arg(long)]
     pub force: bool,
@@ -42,6 +49,10 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
 }
+
+/// Messages a second per live-view topic: enough for a plot to look continuous, few enough
+/// for a browser to keep up with every axis at once.
+const LIVE_RATE_HZ: Real = 100.0;
 
 /// Runs `resodrive serve`.
 pub fn run(args: Args) -> Result<(), Error> {
@@ -73,6 +84,15 @@ pub fn run(args: Args) -> Result<(), Error> {
              it can move the simulated stage"
         );
     }
+    if let Some(addr) = args.foxglove
+        && !addr.ip().is_loopback()
+        && !args.allow_remote
+    {
+        return Err(Error::Input(format!(
+            "--foxglove {addr}: not a loopback address; anyone who reaches it sees the \
+             simulated stage: add --allow-remote to serve there anyway"
+        )));
+    }
     let requests = Requests {
         mcap: args.mcap.as_deref(),
         csv: None,
@@ -93,7 +113,26 @@ pub fn run(args: Args) -> Result<(), Error> {
         .enumerate()
         .map(|(i, a)| format!("{}={}", i + 1, a.name))
         .collect();
+    let live = match args.foxglove {
+        Some(addr) => {
+            let config = LiveConfig::at_rate(stage.config.servo_rate_hz, LIVE_RATE_HZ);
+            let sink = LiveSink::start(addr, &chain(&stage), &config)
+                .map_err(|e| Error::Run(format!("--foxglove {addr}: {e}")))?;
+            if !sink.local_addr().ip().is_loopback() {
+                eprintln!(
+                    "warning: the Foxglove live view listens on {}, not on loopback: anyone \
+                     who reaches it sees the simulated stage",
+                    sink.local_addr()
+                );
+            }
+            Some(sink)
+        }
+        None => None,
+    };
     println!("listening on {local}");
+    if let Some(live) = &live {
+        println!("foxglove live view on ws://{}", live.local_addr());
+    }
     let _ = std::io::stdout().flush();
     eprintln!(
         "resodrive serve: {} ({}) as a virtual {}, axes {}, speed {}",
@@ -112,8 +151,12 @@ pub fn run(args: Args) -> Result<(), Error> {
         max_clients: args.max_clients,
         ..ServerOptions::default()
     };
-    let stats = resodrive_serve::run(&mut device, listener, &options, &mut sinks, &stop)
+    let mut outputs = (&mut sinks, live);
+    let stats = resodrive_serve::run(&mut device, listener, &options, &mut outputs, &stop)
         .map_err(|e| Error::Run(format!("serving on {local}: {e}")))?;
+    if let Some(live) = outputs.1 {
+        live.stop();
+    }
     let metrics = serde_json::json!({
         "stage": stage.config.name,
         "command": "serve",
