@@ -137,7 +137,7 @@ impl AxisState {
     fn to_pi(&self, joint: Real) -> Real {
         (joint - self.origin) * self.unit
     }
-    fn from_pi(&self, pi: Real) -> Real {
+    fn joint_of(&self, pi: Real) -> Real {
         pi / self.unit + self.origin
     }
 }
@@ -515,7 +515,7 @@ impl Device {
 
     /// `axis value` pairs of a set command.
     fn pairs(&self, args: &[String]) -> Result<Vec<(usize, Real)>, GcsError> {
-        if args.is_empty() || args.len() % 2 != 0 {
+        if args.is_empty() || !args.len().is_multiple_of(2) {
             return Err(GcsError::ParamSyntax);
         }
         args.chunks(2)
@@ -636,7 +636,7 @@ impl Device {
                     let target = if relative {
                         a.profile.target() + v / a.unit
                     } else {
-                        a.from_pi(v)
+                        a.joint_of(v)
                     };
                     if !(target >= a.travel.0 && target <= a.travel.1) {
                         return Err(GcsError::OutOfLimits);
@@ -707,7 +707,7 @@ impl Device {
             }
             "TNR?" => no_args(Response::reply(format!("{TABLES}\n").into_bytes())),
             "DRC" => {
-                if args.is_empty() || args.len() % 3 != 0 {
+                if args.is_empty() || !args.len().is_multiple_of(3) {
                     return Err(GcsError::ParamSyntax);
                 }
                 let mut parsed = Vec::new();
@@ -735,8 +735,8 @@ impl Device {
                 // `DRT table source value` (PIPython sends the value, 0); `DRT table
                 // source` is taken too.
                 let width = match args.len() {
-                    n if n > 0 && n % 3 == 0 => 3,
-                    n if n > 0 && n % 2 == 0 => 2,
+                    n if n > 0 && n.is_multiple_of(3) => 3,
+                    n if n > 0 && n.is_multiple_of(2) => 2,
                     _ => return Err(GcsError::ParamSyntax),
                 };
                 for p in args.chunks(width) {
@@ -863,7 +863,7 @@ impl Device {
                 }
             }
         } else {
-            if args.len() % 2 != 0 {
+            if !args.len().is_multiple_of(2) {
                 return Err(GcsError::ParamSyntax);
             }
             for p in args.chunks(2) {
@@ -884,7 +884,7 @@ impl Device {
     }
 
     fn spa_set(&mut self, args: &[String]) -> Result<Response, GcsError> {
-        if args.is_empty() || args.len() % 3 != 0 {
+        if args.is_empty() || !args.len().is_multiple_of(3) {
             return Err(GcsError::ParamSyntax);
         }
         let mut parsed = Vec::new();

@@ -312,11 +312,8 @@ fn client(mut stream: TcpStream, tx: &Sender<Request>, stop: &AtomicBool, max_li
                 None
             };
             match out {
-                Some(bytes) => {
-                    if stream.write_all(&bytes).is_err() {
-                        return;
-                    }
-                }
+                Some(bytes) if stream.write_all(&bytes).is_err() => return,
+                Some(_) => {}
                 None if session.gone() => return,
                 None => {}
             }
