@@ -160,8 +160,9 @@ pub fn run(args: Args) -> Result<(), Error> {
 
     let sounds = write_sounds(&args.out, &mut outcome)?;
     let figure_errors = figures::draw_all(&args.out, &outcome);
+    let stage_text = plan.stage.self_contained_source();
     let inputs = report::ReportInputs {
-        stage_source: &plan.stage.source,
+        stage_source: &stage_text,
         invocation: &invocation(&args, &stage),
         sounds,
         figure_errors,
@@ -179,21 +180,21 @@ pub fn run(args: Args) -> Result<(), Error> {
     } else {
         let r = &outcome.results;
         let met = r.targets.iter().filter(|t| t.pass).count();
-        println!(
+        crate::outln!(
             "{}: {} runs in {:.1} s; {met} of {} targets met; report in {}",
             r.meta.stage,
             r.meta.runs,
             r.meta.wall_s,
             r.targets.len(),
             report_path.display()
-        );
+        )?;
         for t in &r.targets {
-            println!(
+            crate::outln!(
                 "  {:7} {}: {}",
                 if t.pass { "meets" } else { "MISSES" },
                 t.id,
                 t.simulation
-            );
+            )?;
         }
     }
     if outcome.results.meta.interrupted {
@@ -264,12 +265,9 @@ fn write_sounds(out: &Path, outcome: &mut Reproduction) -> Result<Vec<(String, S
                 if own_peak > 0.0 { 20.0 * (own_peak * gain).log10() } else { -120.0 }
             ),
         ));
-        for row in outcome
-            .results
-            .noise
-            .iter_mut()
-            .filter(|r| r.velocity_mm_s == SOUND_VELOCITY_MM_S && r.drive == *drive)
-        {
+        for row in outcome.results.noise.iter_mut().filter(|r| {
+            r.axis == plot.axis && r.velocity_mm_s == SOUND_VELOCITY_MM_S && r.drive == *drive
+        }) {
             row.wav_file = Some(name.clone());
             row.wav_gain_full_scale_per_m_s = Some(gain);
         }

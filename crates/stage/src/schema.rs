@@ -1,24 +1,12 @@
-//! Stage files: the schema, command-line overrides (`--set`), validation, and error
-//! messages that name the file, line:column, key path and allowed values.
-//!
-//! A stage file is TOML (JSON is accepted too), one stage a file, one `[[axis]]` table per
-//! axis, every plugin table chosen by `type`. Loading goes:
-//! 1. parse the text into a tree (syntax errors carry line:column);
-//! 2. apply `--set KEY=VALUE` overrides to the tree;
-//! 3. deserialize into [`StageConfig`] (typetag picks each plugin by `type`; an unknown
-//!    `type` lists the registered ones), tracking the key path of any error;
-//! 4. [`StageConfig::validate`] every value (physical ranges, clock constraints).
-//!
-//! Any error on the way is located back in the original text by its key path.
+//! The stage schema: [`StageConfig`] and its tables, with the validation of every value.
 
 use crate::encoder::EncoderConfig;
 use resodrive_control::Controller;
-use resodrive_core::{Error, ParamError, Real, ServoClock, Validate};
+use resodrive_core::{ParamError, Real, ServoClock, Validate};
 use resodrive_drive::DriveScheme;
 use resodrive_friction::FrictionLaw;
 use resodrive_motor::MotorModel;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// A whole stage: its axes, how they stack, its servo clock.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -233,10 +221,7 @@ impl StageConfig {
 
     /// Checks the whole stage; the error's key is a full path (`axis[1].friction.mu_static`).
     pub fn validate(&self) -> Result<(), ParamError> {
-        ParamError::positive("servo_rate_hz", self.servo_rate_hz)?;
-        if self.substeps == 0 {
-            return Err(ParamError::new("substeps", "must be ≥ 1"));
-        }
+        self.clock().validate()?;
         ParamError::non_negative("gravity_m_s2", self.gravity_m_s2)?;
         if self.axes.is_empty() {
             return Err(ParamError::new(
@@ -323,9 +308,10 @@ impl StageConfig {
         let g = self.gravity_m_s2;
         let (sr, cr) = self.mounting.roll_rad.sin_cos();
         let (sp, cp) = self.mounting.pitch_rad.sin_cos();
-        // R = R_y(p) R_x(r); the world z axis in the base frame is the third row of R.
-        // R = [[cp, sp sr, sp cr], [0, cr, −sr], [−sp, cp sr, cp cr]].
-        [-g * sp * cr, g * sr, -g * cp * cr]
+        // R = R_y(p) R_x(r); the world z axis in the base frame is Rᵀ e_z, the third row
+        // of R = [[cp, sp sr, sp cr], [0, cr, −sr], [−sp, cp sr, cp cr]]: a positive pitch
+        // tips the base's +x end down, so gravity along base x is +g sin p.
+        [g * sp, -g * cp * sr, -g * cp * cr]
     }
 }
 
@@ -458,6 +444,12 @@ impl AxisConfig {
         ParamError::non_negative("guide_preload_n", self.guide_preload_n)?;
         self.motor.validate(clock).map_err(|e| e.within("motor"))?;
         self.drive.validate(clock).map_err(|e| e.within("drive"))?;
+        let shape = self.drive.shape();
+        if let Some(e) =
+            resodrive_motor::shape_mismatch(&*self.motor, &shape, self.drive.typetag_name())
+        {
+            return Err(e);
+        }
         let carrier = self.drive.max_frequency_hz(clock);
         let needed = clock.min_substeps_for(carrier);
         if clock.substeps < needed {
@@ -503,485 +495,10 @@ impl AxisConfig {
     }
 }
 
-fn quoted(names: &[&str]) -> String {
+pub(crate) fn quoted(names: &[&str]) -> String {
     names
         .iter()
         .map(|n| format!("`{n}`"))
         .collect::<Vec<_>>()
         .join(", ")
-}
-
-/// A stage as loaded: the configuration and where it came from (for records and errors).
-#[derive(Clone, Debug)]
-pub struct LoadedStage {
-    /// The validated configuration (overrides applied).
-    pub config: StageConfig,
-    /// The stage file's text as read.
-    pub source: String,
-    /// The file name used in messages.
-    pub file: String,
-    /// The overrides applied, as given (`x.friction.type=stribeck`).
-    pub overrides: Vec<String>,
-}
-
-/// Reads, overrides, deserializes and validates a stage file.
-pub fn load_stage(path: &Path, overrides: &[String]) -> Result<LoadedStage, Error> {
-    let file = path.display().to_string();
-    let source = std::fs::read_to_string(path)
-        .map_err(|e| Error::Input(format!("{file}: cannot read: {e}")))?;
-    parse_stage(&source, &file, overrides)
-}
-
-/// Parses a stage from text; `file` names it in messages. JSON if it starts with `{`.
-pub fn parse_stage(source: &str, file: &str, overrides: &[String]) -> Result<LoadedStage, Error> {
-    let is_json = source.trim_start().starts_with('{');
-    let locator = Locator::new(source, file, is_json);
-    let mut tree: toml::Table = if is_json {
-        serde_json::from_str(source).map_err(|e| {
-            Error::Input(format!(
-                "{file}:{}:{}: {}",
-                e.line(),
-                e.column(),
-                strip_position(&e.to_string())
-            ))
-        })?
-    } else {
-        toml::from_str(source).map_err(|e| locator.toml_error(&e, None))?
-    };
-    let mut set_keys = Vec::new();
-    for o in overrides {
-        set_keys.push(
-            apply_override(&mut tree, o).map_err(|m| Error::Input(format!("--set {o}: {m}")))?,
-        );
-    }
-    let config: StageConfig = deserialize_tracked(tree, &locator, &set_keys)?;
-    config
-        .validate()
-        .map_err(|e| locator.param_error(&e, &set_keys))?;
-    Ok(LoadedStage {
-        config,
-        source: source.to_string(),
-        file: file.to_string(),
-        overrides: overrides.to_vec(),
-    })
-}
-
-/// Deserializes the tree, tracking the key path of an error. A table whose `type` an
-/// override changed sheds the keys its new type rejects (one at a time, each reported on
-/// standard error), so `--set x.friction.type=coulomb` works on a LuGre table.
-fn deserialize_tracked(
-    mut tree: toml::Table,
-    locator: &Locator,
-    set_keys: &[Override],
-) -> Result<StageConfig, Error> {
-    loop {
-        let value = toml::Value::Table(tree.clone());
-        let mut track = serde_path_to_error::Track::new();
-        let de = serde_path_to_error::Deserializer::new(value, &mut track);
-        match StageConfig::deserialize(de) {
-            Ok(c) => return Ok(c),
-            Err(e) => {
-                let path = track.path().to_string();
-                let path = if path == "." { String::new() } else { path };
-                let unknown = e
-                    .message()
-                    .strip_prefix("unknown field `")
-                    .and_then(|r| r.split('`').next());
-                let shed = unknown.and_then(|field| {
-                    set_keys
-                        .iter()
-                        .filter_map(|o| o.retyped_table.as_deref())
-                        .find_map(|t| {
-                            (path == t || path == format!("{t}.{field}"))
-                                .then(|| (t.to_string(), field.to_string()))
-                        })
-                });
-                match shed {
-                    Some((table, field)) if remove_key(&mut tree, &table, &field) => {
-                        eprintln!("note: dropped {table}.{field}: not a key of the new type");
-                    }
-                    _ => return Err(locator.located(&path, e.message(), set_keys)),
-                }
-            }
-        }
-    }
-}
-
-fn remove_key(tree: &mut toml::Table, table_path: &str, field: &str) -> bool {
-    let mut value: &mut toml::Value = match split_path(table_path).first() {
-        Some(Seg::Key(k)) => match tree.get_mut(*k) {
-            Some(v) => v,
-            None => return false,
-        },
-        _ => return false,
-    };
-    for seg in split_path(table_path).into_iter().skip(1) {
-        let next = match (value, seg) {
-            (toml::Value::Table(t), Seg::Key(k)) => t.get_mut(k),
-            (toml::Value::Array(a), Seg::Index(i)) => a.get_mut(i),
-            _ => None,
-        };
-        match next {
-            Some(v) => value = v,
-            None => return false,
-        }
-    }
-    value
-        .as_table_mut()
-        .is_some_and(|t| t.remove(field).is_some())
-}
-
-fn strip_position(msg: &str) -> String {
-    match msg.rfind(" at line ") {
-        Some(i) => msg[..i].to_string(),
-        None => msg.to_string(),
-    }
-}
-
-/// One applied `--set`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Override {
-    /// The key path in `axis[i].…` form.
-    pub key: String,
-    /// The assignment as given.
-    pub given: String,
-    /// When the assignment changed a plugin's `type`: the path of that plugin's table.
-    pub retyped_table: Option<String>,
-}
-
-/// Applies `KEY=VALUE` to the tree.
-///
-/// The first segment names an axis (`x.friction.type`), an axis by index (`axis[1].…`), or
-/// a top-level key (`substeps`). VALUE is a TOML value (`0.3`, `true`, `"text"`,
-/// `{ type = "coulomb", mu_static = 0.3 }`); anything that does not parse as one is a string.
-/// Setting a plugin's `type` drops the keys the new type does not know.
-pub fn apply_override(tree: &mut toml::Table, assignment: &str) -> Result<Override, String> {
-    let (key, raw) = assignment.split_once('=').ok_or("expected KEY=VALUE")?;
-    let key = key.trim();
-    let raw = raw.trim();
-    let value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
-        .ok()
-        .and_then(|mut t| t.remove("v"))
-        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
-    let mut segments: Vec<&str> = key.split('.').collect();
-    if segments.iter().any(|s| s.is_empty()) {
-        return Err("empty key segment".into());
-    }
-    let axis_names: Vec<String> = tree
-        .get("axis")
-        .and_then(|a| a.as_array())
-        .map(|a| {
-            a.iter()
-                .map(|t| {
-                    t.get("name")
-                        .and_then(|n| n.as_str())
-                        .unwrap_or("")
-                        .to_string()
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    let first = segments.remove(0);
-    let (mut table, mut path): (&mut toml::Table, String) = if let Some(i) =
-        axis_names.iter().position(|n| n == first)
-    {
-        (axis_table(tree, i)?, format!("axis[{i}]"))
-    } else if let Some(idx) = first
-        .strip_prefix("axis[")
-        .and_then(|r| r.strip_suffix(']'))
-    {
-        let i: usize = idx
-            .parse()
-            .map_err(|_| format!("`{first}`: bad axis index"))?;
-        if i >= axis_names.len() {
-            return Err(format!(
-                "`{first}`: the stage has {} axes",
-                axis_names.len()
-            ));
-        }
-        (axis_table(tree, i)?, format!("axis[{i}]"))
-    } else if segments.is_empty() || tree.contains_key(first) || TOP_LEVEL_KEYS.contains(&first) {
-        segments.insert(0, first);
-        (tree, String::new())
-    } else {
-        return Err(format!(
-            "`{first}` is neither an axis ({}) nor a top-level key ({})",
-            quoted(&axis_names.iter().map(String::as_str).collect::<Vec<_>>()),
-            quoted(TOP_LEVEL_KEYS)
-        ));
-    };
-    let last = segments.pop().ok_or("missing key after the axis name")?;
-    for seg in segments {
-        path = join(&path, seg);
-        let entry = table
-            .entry(seg.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        table = entry
-            .as_table_mut()
-            .ok_or_else(|| format!("`{path}` is not a table"))?;
-    }
-    let retype = last == "type"
-        && table
-            .get("type")
-            .is_some_and(|old| Some(old) != Some(&value));
-    table.insert(last.to_string(), value);
-    Ok(Override {
-        key: join(&path, last),
-        given: assignment.to_string(),
-        retyped_table: retype.then_some(path),
-    })
-}
-
-const TOP_LEVEL_KEYS: &[&str] = &[
-    "name",
-    "servo_rate_hz",
-    "substeps",
-    "gravity_m_s2",
-    "payload",
-    "mounting",
-    "base_vibration",
-];
-
-fn axis_table(tree: &mut toml::Table, i: usize) -> Result<&mut toml::Table, String> {
-    tree.get_mut("axis")
-        .and_then(|a| a.as_array_mut())
-        .and_then(|a| a.get_mut(i))
-        .and_then(|t| t.as_table_mut())
-        .ok_or_else(|| format!("axis[{i}] is not a table"))
-}
-
-fn join(path: &str, seg: &str) -> String {
-    if path.is_empty() {
-        seg.to_string()
-    } else {
-        format!("{path}.{seg}")
-    }
-}
-
-/// Finds key paths in the source text, for messages with line:column.
-struct Locator {
-    file: String,
-    doc: Option<toml_edit::Document<String>>,
-    line_starts: Vec<usize>,
-}
-
-impl Locator {
-    fn new(source: &str, file: &str, is_json: bool) -> Self {
-        let doc = if is_json {
-            None
-        } else {
-            toml_edit::Document::parse(source.to_string()).ok()
-        };
-        let mut line_starts = vec![0];
-        line_starts.extend(source.match_indices('\n').map(|(i, _)| i + 1));
-        Self {
-            file: file.to_string(),
-            doc,
-            line_starts,
-        }
-    }
-
-    fn line_col(&self, offset: usize) -> (usize, usize) {
-        let line = self.line_starts.partition_point(|&s| s <= offset);
-        (line, offset - self.line_starts[line - 1] + 1)
-    }
-
-    fn toml_error(&self, e: &toml::de::Error, path: Option<&str>) -> Error {
-        let at = e.span().map(|s| self.line_col(s.start));
-        let msg = e.message().trim();
-        let key = path.map(|p| format!(" {p}:")).unwrap_or_default();
-        match at {
-            Some((l, c)) => Error::Input(format!("{}:{l}:{c}:{key} {msg}", self.file)),
-            None => Error::Input(format!("{}:{key} {msg}", self.file)),
-        }
-    }
-
-    /// Full walk that also descends into inline tables and arrays of tables.
-    fn span_in_values(&self, root: &toml_edit::Item, path: &str) -> Option<usize> {
-        enum Node<'a> {
-            Item(&'a toml_edit::Item),
-            Value(&'a toml_edit::Value),
-            Table(&'a toml_edit::Table),
-        }
-        let mut node = Node::Item(root);
-        let mut best = None;
-        for seg in split_path(path) {
-            node = match (node, seg) {
-                (Node::Item(toml_edit::Item::Table(t)) | Node::Table(t), Seg::Key(k)) => {
-                    match t.get_key_value(k) {
-                        Some((key, it)) => {
-                            best = key.span().map(|s| s.start).or(best);
-                            Node::Item(it)
-                        }
-                        None => return best,
-                    }
-                }
-                (
-                    Node::Item(toml_edit::Item::Value(toml_edit::Value::InlineTable(t))),
-                    Seg::Key(k),
-                )
-                | (Node::Value(toml_edit::Value::InlineTable(t)), Seg::Key(k)) => {
-                    match t.get_key_value(k) {
-                        Some((key, v)) => {
-                            best = key.span().map(|s| s.start).or(best);
-                            Node::Item(v)
-                        }
-                        None => return best,
-                    }
-                }
-                (Node::Item(toml_edit::Item::ArrayOfTables(a)), Seg::Index(i)) => match a.get(i) {
-                    Some(t) => {
-                        best = t.span().map(|s| s.start).or(best);
-                        Node::Table(t)
-                    }
-                    None => return best,
-                },
-                (Node::Item(toml_edit::Item::Value(toml_edit::Value::Array(a))), Seg::Index(i))
-                | (Node::Value(toml_edit::Value::Array(a)), Seg::Index(i)) => match a.get(i) {
-                    Some(v) => {
-                        best = v.span().map(|s| s.start).or(best);
-                        Node::Value(v)
-                    }
-                    None => return best,
-                },
-                _ => return best,
-            };
-        }
-        best
-    }
-
-    fn located(&self, path: &str, message: &str, set_keys: &[Override]) -> Error {
-        let message = message.trim();
-        // Inside a plugin table (typetag buffers it) the tracked path of an unknown key
-        // stops at the table: complete it, so the message names and points at the key.
-        let completed = self.complete_unknown_field(path, message);
-        if let Some(o) = set_keys.iter().find(|o| {
-            !path.is_empty() && (path.starts_with(o.key.as_str()) || o.key.starts_with(path))
-        }) {
-            return Error::Input(format!("--set {}: {path}: {message}", o.given));
-        }
-        let path = completed.as_deref().unwrap_or(path);
-        let at = self.span_in_values(
-            self.doc
-                .as_ref()
-                .map(|d| d.as_item())
-                .unwrap_or(&toml_edit::Item::None),
-            path,
-        );
-        let key = if path.is_empty() {
-            String::new()
-        } else {
-            format!(" {path}:")
-        };
-        match at.map(|o| self.line_col(o)) {
-            Some((l, c)) => Error::Input(format!("{}:{l}:{c}:{key} {message}", self.file)),
-            None => Error::Input(format!("{}:{key} {message}", self.file)),
-        }
-    }
-
-    fn param_error(&self, e: &ParamError, set_keys: &[Override]) -> Error {
-        // The carrier check runs per axis (the carrier is the axis drive's), but `substeps`
-        // is a stage-level key: point at it, and say which drive needs it.
-        if let Some((axis, "substeps")) = e.key.split_once('.') {
-            let message = format!("{} (the carrier of {axis}.drive)", e.message);
-            return self.located("substeps", &message, set_keys);
-        }
-        self.located(&e.key, &e.message, set_keys)
-    }
-
-    /// For "unknown field `f`" at a table's `path`: the full path of the key `f` in the
-    /// text below `path` (`axis[0].motor.modes.oblique.f`), else `path.f`; `None` when the
-    /// path already ends in `f` or the message is another one.
-    fn complete_unknown_field(&self, path: &str, message: &str) -> Option<String> {
-        let field = message.strip_prefix("unknown field `")?.split('`').next()?;
-        if path == field || path.ends_with(&format!(".{field}")) {
-            return None;
-        }
-        let mut found = Vec::new();
-        if let Some(doc) = &self.doc {
-            walk_table(doc.as_table(), "", field, &mut found);
-        }
-        let below: Vec<&String> = found
-            .iter()
-            .filter(|p| {
-                path.is_empty()
-                    || p.strip_prefix(path)
-                        .is_some_and(|rest| rest.starts_with(['.', '[']))
-            })
-            .collect();
-        Some(match below.as_slice() {
-            [only] => (*only).clone(),
-            _ => join(path, field),
-        })
-    }
-}
-
-/// Collects the full path of every key called `name` in `table` (at `path`).
-fn walk_table(table: &toml_edit::Table, path: &str, name: &str, out: &mut Vec<String>) {
-    for (key, item) in table.iter() {
-        let here = join(path, key);
-        if key == name {
-            out.push(here.clone());
-        }
-        match item {
-            toml_edit::Item::Table(t) => walk_table(t, &here, name, out),
-            toml_edit::Item::ArrayOfTables(a) => {
-                for (i, t) in a.iter().enumerate() {
-                    walk_table(t, &format!("{here}[{i}]"), name, out);
-                }
-            }
-            toml_edit::Item::Value(v) => walk_value(v, &here, name, out),
-            toml_edit::Item::None => {}
-        }
-    }
-}
-
-/// [`walk_table`] for inline tables and arrays.
-fn walk_value(value: &toml_edit::Value, path: &str, name: &str, out: &mut Vec<String>) {
-    match value {
-        toml_edit::Value::InlineTable(t) => {
-            for (key, v) in t.iter() {
-                let here = join(path, key);
-                if key == name {
-                    out.push(here.clone());
-                }
-                walk_value(v, &here, name, out);
-            }
-        }
-        toml_edit::Value::Array(a) => {
-            for (i, v) in a.iter().enumerate() {
-                walk_value(v, &format!("{path}[{i}]"), name, out);
-            }
-        }
-        _ => {}
-    }
-}
-
-enum Seg<'a> {
-    Key(&'a str),
-    Index(usize),
-}
-
-fn split_path(path: &str) -> Vec<Seg<'_>> {
-    let mut out = Vec::new();
-    for part in path.split('.').filter(|p| !p.is_empty()) {
-        let (name, rest) = match part.find('[') {
-            Some(i) => (&part[..i], &part[i..]),
-            None => (part, ""),
-        };
-        if !name.is_empty() {
-            out.push(Seg::Key(name));
-        }
-        for idx in rest.split('[').filter(|s| !s.is_empty()) {
-            if let Ok(i) = idx.trim_end_matches(']').parse() {
-                out.push(Seg::Index(i));
-            }
-        }
-    }
-    out
-}
-
-/// Reads a stage for `check`: the same as [`load_stage`].
-pub fn check_stage(path: &Path) -> Result<StageConfig, Error> {
-    load_stage(path, &[]).map(|s| s.config)
 }
