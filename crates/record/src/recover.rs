@@ -29,11 +29,14 @@ pub struct RecoverReport {
     pub stopped_because: Option<String>,
 }
 
+/// A channel record as kept: id, schema id, topic, message encoding, metadata.
+type ChannelRecord = (u16, u16, String, String, BTreeMap<String, String>);
+
 /// Records of a chunk (or of the top level) held until the chunk is known to be whole.
 #[derive(Default)]
 struct Pending {
     schemas: Vec<(u16, String, String, Vec<u8>)>,
-    channels: Vec<(u16, u16, String, String, BTreeMap<String, String>)>,
+    channels: Vec<ChannelRecord>,
     messages: Vec<(MessageHeader, Vec<u8>)>,
 }
 

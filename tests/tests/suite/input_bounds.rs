@@ -4,7 +4,7 @@
 //! resolution of 5e-324 ran to `"max_abs_error_nm": null`. Each is now refused by `check`
 //! and `run` alike, exit 2, naming the file, line:column and the key.
 use crate::common::{self, workspace_root};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The single-axis preset with `key = …` (the first such line) given `value`, written to a
 /// fresh directory; returns its path.
@@ -33,7 +33,7 @@ fn preset_with(tag: &str, key: &str, value: &str) -> PathBuf {
 }
 
 /// `check` and a short `run` of `stage` both exit 2 and say each of `says`.
-fn refused(stage: &PathBuf, says: &[&str]) {
+fn refused(stage: &Path, says: &[&str]) {
     let stage = stage.to_str().unwrap();
     for args in [
         vec!["check", stage],

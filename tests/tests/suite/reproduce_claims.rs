@@ -548,10 +548,10 @@ fn constant_velocity_rows_are_steady_state_means_over_the_seeds() {
         assert!(row.steady_from_s <= 0.8 * row.run.duration_s + 1e-9);
         // The start-up's peak is before the steady state, and the error entering it is
         // part of neither statistic twice: a settled run's error stays within 10 nm.
-        if let Some(t) = row.startup.settled_within_10nm_s {
-            if t <= row.steady_from_s {
-                assert!(row.max_abs_error_nm_max <= 10.0 + 1e-9, "{row:?}");
-            }
+        if let Some(t) = row.startup.settled_within_10nm_s
+            && t <= row.steady_from_s
+        {
+            assert!(row.max_abs_error_nm_max <= 10.0 + 1e-9, "{row:?}");
         }
     }
     // The sensitivity baseline is the first seed's constant-velocity run.
