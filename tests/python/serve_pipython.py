@@ -143,15 +143,17 @@ def session(host, port, moves):
         mid = int(round(0.1 / dt))  # the move takes 0.2 s
         v_mid = (commanded[mid + 100] - commanded[mid - 100]) / (200 * dt)
         check(abs(v_mid - 1.0) < 1e-6, f"commanded velocity {v_mid} mm/s mid-move")
+        # How far the axis lags the command: the Rust side holds it to `resodrive run`'s.
         lag = max(abs(c - a) for c, a in zip(commanded, actual))
-        check(lag < 0.01, f"the axis lags the command by {lag} mm")
+        accel = dev.qSPA("1", ACCELERATION_PARAM)["1"][ACCELERATION_PARAM]
+        fast = {"velocity_mm_s": 1.0, "acceleration_mm_s2": accel, "max_lag_nm": lag * 1e6}
 
         # Slow moves under each drive, selected through SPA, the following error recorded.
         slow = []
         for velocity, distance in moves:
             slow.append(slow_moves(dev, servo_s, velocity, distance))
         dev.SPA("1", DRIVE_PARAM, "dsdf")
-    return {"pipython": __import__("pipython").__version__, "moves": slow}
+    return {"pipython": __import__("pipython").__version__, "fast_move": fast, "moves": slow}
 
 
 def slow_moves(dev, servo_s, velocity, distance):

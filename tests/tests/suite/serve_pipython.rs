@@ -39,6 +39,28 @@ fn pipython_drives_the_virtual_c867_and_its_recorder_sees_what_run_sees() {
         serde_json::from_str(stdout.trim().lines().last().unwrap_or(""))
             .unwrap_or_else(|e| panic!("{e}: {stdout}"));
     assert_eq!(report["pipython"], "2.11.0.6", "{report}");
+    // The 0.2 mm move at 1 mm/s lags its command as `run` lags the same ramp (at most twice
+    // `run`'s largest error from rest: the recorded move also brakes).
+    let fast = &report["fast_move"];
+    let run = resodrive_json([
+        "run",
+        stage.to_str().unwrap(),
+        "--velocity-mm-s",
+        &fast["velocity_mm_s"].to_string(),
+        "--acceleration-mm-s2",
+        &fast["acceleration_mm_s2"].to_string(),
+        "--duration-s",
+        "0.2",
+        "--settle-s",
+        "0",
+        "--json",
+    ]);
+    let run_max = run["axes"]["x"]["max_abs_error_nm"].as_f64().expect("max");
+    let lag = fast["max_lag_nm"].as_f64().expect("lag");
+    assert!(
+        lag <= 2.0 * run_max,
+        "the recorded move lags {lag:.0} nm, `resodrive run` at most {run_max:.0} nm"
+    );
     let moves = report["moves"].as_array().expect("moves");
     assert_eq!(moves.len(), MOVES.len());
     for m in moves {
