@@ -8,7 +8,7 @@ waited on with pitools.waitontarget and read back with qPOS within the settle wi
 beyond travel refused with GCSError 7 (nothing moves), an unknown command refused with
 GCSError 2, and PIPython's Datarecorder recording a move whose recorded positions match it.
 Then, for each VELOCITY_MM_S:DISTANCE_MM and each drive scheme selected by SPA, it records
-a slow MVR of DISTANCE_MM at VELOCITY_MM_S on axis 1 and prints the recorded following
+a slow MVR of DISTANCE_MM at VELOCITY_MM_S on axis 2 and prints the recorded following
 error over the cruise as JSON (the Rust side compares it with `resodrive run`). Exit status 3: PIPython is missing.
 """
 
@@ -28,9 +28,11 @@ DRIVE_PARAM = 0x70000001  # resodrive-serve's drive-scheme parameter
 SETTLE_WINDOW_PARAM = 0x36
 SERVO_TIME_PARAM = 0x0E000200
 ACCELERATION_PARAM = 0x0B
-# Excluded from the cruise statistics after the acceleration phase [s], as `resodrive run`
-# excludes 20 ms after its ramp's acceleration by default.
-SETTLE_S = 0.02
+# Excluded from the cruise statistics after the acceleration phase [s]: the steady state
+# of the calibrated preset's soft loop (DSDF settles in 0.08–0.2 s, docs/reproduction.md).
+# Within the start-up the error depends on the state the move starts from (a recorded move
+# starts from a servoed hold, `resodrive run` from rest), after it the two agree.
+SETTLE_S = 0.2
 
 
 def check(cond, what):
@@ -45,6 +47,13 @@ def expect_gcs_error(code, what, fn, *args):
         check(e.val == code, f"{what}: GCSError {e.val}, expected {code}")
         return
     raise AssertionError(f"{what}: no GCSError {code}")
+
+
+# The slow moves run on axis 2 (y, 0.45 kg moving). On the calibrated XY preset, x moves
+# 0.8 kg, inside the band of moving mass where DSDF limit-cycles at 0.025 mm/s
+# (docs/reproduction.md): there its error depends on the state a move starts from (the
+# moves before it), so a recorded move and `resodrive run` from rest need not agree.
+SLOW_AXIS = "2"
 
 
 def record_move(dev, axis, distance, options, numvalues):
@@ -157,10 +166,11 @@ def session(host, port, moves):
 
 
 def slow_moves(dev, servo_s, velocity, distance):
-    """MVR `distance` at `velocity` on axis 1 under each drive; the recorded cruise error."""
+    """MVR `distance` at `velocity` on axis SLOW_AXIS under each drive; the recorded cruise
+    error."""
     RO = datarectools.RecordOptions
-    dev.VEL("1", velocity)
-    accel = dev.qSPA("1", ACCELERATION_PARAM)["1"][ACCELERATION_PARAM]
+    dev.VEL(SLOW_AXIS, velocity)
+    accel = dev.qSPA(SLOW_AXIS, ACCELERATION_PARAM)[SLOW_AXIS][ACCELERATION_PARAM]
     move_s = distance / velocity + velocity / accel
     numvalues = min(8192, int(round((move_s + 0.02) / servo_s)))
     first = int(round((velocity / accel + SETTLE_S) / servo_s))
@@ -168,10 +178,10 @@ def slow_moves(dev, servo_s, velocity, distance):
     check(last - first > 1000, f"cruise of {last - first} samples")
     drives = {}
     for drive in ["single_source", "dsdf"]:
-        dev.SPA("1", DRIVE_PARAM, drive)
-        check(dev.qSPA("1", DRIVE_PARAM)["1"][DRIVE_PARAM] == drive, f"SPA drive {drive}")
+        dev.SPA(SLOW_AXIS, DRIVE_PARAM, drive)
+        check(dev.qSPA(SLOW_AXIS, DRIVE_PARAM)[SLOW_AXIS][DRIVE_PARAM] == drive, f"SPA drive {drive}")
         options = [RO.POSITION_ERROR_3, RO.COMMANDED_POSITION_1, RO.ACTUAL_POSITION_2]
-        _, data, _ = record_move(dev, "1", distance, options, numvalues)
+        _, data, _ = record_move(dev, SLOW_AXIS, distance, options, numvalues)
         error, commanded, actual = data
         check(
             all(abs(e - (c - a)) < 1e-12 for e, c, a in zip(error, commanded, actual)),

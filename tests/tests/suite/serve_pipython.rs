@@ -72,7 +72,7 @@ fn pipython_drives_the_virtual_c867_and_its_recorder_sees_what_run_sees() {
         let mut simulated = Vec::new();
         for drive in ["single_source", "dsdf"] {
             // `run` ramps from rest at the same acceleration and measures over the same
-            // window: from 20 ms after the ramp to where the recorded move starts braking.
+            // window: from 0.2 s after the ramp to where the recorded move starts braking.
             let run = resodrive_json([
                 "run",
                 stage.to_str().unwrap(),
@@ -86,9 +86,12 @@ fn pipython_drives_the_virtual_c867_and_its_recorder_sees_what_run_sees() {
                 &start.to_string(),
                 "--drive",
                 drive,
+                "--axis",
+                "y",
                 "--json",
             ]);
-            let run_rms = run["axes"]["x"]["rms_error_nm"].as_f64().expect("rms");
+            // The slow moves run on axis 2, y (tests/python/serve_pipython.py: SLOW_AXIS).
+            let run_rms = run["axes"]["y"]["rms_error_nm"].as_f64().expect("rms");
             let rec_rms = m["drives"][drive]["rms_error_nm"]
                 .as_f64()
                 .expect("recorded rms");
