@@ -17,7 +17,7 @@ mod slider;
 mod texture;
 
 pub use modes::{ModeResonance, Modes};
-pub use resonant_plate::{ContactKind, NormalLoad, ResonantPlate};
+pub use resonant_plate::{AveragedTangential, ContactKind, NormalLoad, ResonantPlate};
 pub use slider::{Slider, SliderStep, TravelLimits};
 
 use resodrive_core::{AxisState, ParamError, Real, ServoClock, SubstepFrame, WaveShape, Waveform};

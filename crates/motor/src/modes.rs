@@ -425,6 +425,21 @@ impl Grid {
     }
 }
 
+/// What [`ModeBank::grid_sums`] writes at each substep `j` into its three buffers, with `p`
+/// each live mode's rotating phasor (`w = Im p`), `A = Σ c_x p` over electrode A's tones,
+/// `B` the same over electrode B's and `Y = Σ c_y p` over all.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum GridReading {
+    /// The instantaneous sums `Im A`, `Im B`, `Im Y` [N] (as [`ModeBank::lumped`]).
+    Instant,
+    /// The carrier envelopes `|A|`, `|B|`, `|Y|` [N] (as [`ModeBank::lumped_envelopes`]).
+    Envelopes,
+    /// The tangential phasor projected on the normal one, `Re(X Ȳ)` [N²] with `X = A − B`,
+    /// then 0, then `|Y|` [N] (as [`ModeBank::lumped_window`]): `Re(X Ȳ)/|Y|` is the
+    /// component of the tangential motion in phase with the normal one.
+    Window,
+}
+
 /// Envelopes below this magnitude [N] with no command are dropped (the mode is at rest).
 const ENVELOPE_FLOOR_N: Real = 1e-12;
 
@@ -554,17 +569,15 @@ impl ModeBank {
     }
 
     /// The lumped-model readings at every substep of the cycle begun by
-    /// [`ModeBank::begin_cycle`] (the grid of [`ModeBank::size_grid`]): into `wa[j]`, `wb[j]`,
-    /// `wy[j]` either the carrier envelopes `|Σ c_x p|` (electrode A's tones), the same for
-    /// electrode B and `|Σ c_y p|` (`envelopes`, as [`ModeBank::lumped_envelopes`]) or the
-    /// instantaneous sums `Im Σ …` (as [`ModeBank::lumped`]). Equal to the per-substep
-    /// recurrence within its rounding (`grid_matches_the_recurrence` test), but every
-    /// substep independent of the others: the loops vectorize.
+    /// [`ModeBank::begin_cycle`] (the grid of [`ModeBank::size_grid`]), as `reading` says
+    /// ([`GridReading`]; the per-substep reference of each is named there). Equal to the
+    /// per-substep recurrence within its rounding (`grid_matches_the_recurrence` test), but
+    /// every substep independent of the others: the loops vectorize.
     // The one `unsafe` of the crate: calling the AVX2 build after checking the CPU has AVX2.
     #[allow(unsafe_code)]
     pub fn grid_sums(
         &mut self,
-        envelopes: bool,
+        reading: GridReading,
         wa: &mut [Real],
         wb: &mut [Real],
         wy: &mut [Real],
@@ -582,10 +595,10 @@ impl ModeBank {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { self.grid_sums_avx2(envelopes, wa, wb, wy) };
+            unsafe { self.grid_sums_avx2(reading, wa, wb, wy) };
             return;
         }
-        self.grid_sums_portable(envelopes, wa, wb, wy);
+        self.grid_sums_portable(reading, wa, wb, wy);
     }
 
     /// [`ModeBank::grid_sums`] compiled for AVX2 (four lanes instead of SSE2's two). No FMA:
@@ -595,18 +608,18 @@ impl ModeBank {
     #[target_feature(enable = "avx2")]
     fn grid_sums_avx2(
         &mut self,
-        envelopes: bool,
+        reading: GridReading,
         wa: &mut [Real],
         wb: &mut [Real],
         wy: &mut [Real],
     ) {
-        self.grid_sums_portable(envelopes, wa, wb, wy);
+        self.grid_sums_portable(reading, wa, wb, wy);
     }
 
     #[inline(always)]
     fn grid_sums_portable(
         &mut self,
-        envelopes: bool,
+        reading: GridReading,
         wa: &mut [Real],
         wb: &mut [Real],
         wy: &mut [Real],
@@ -614,8 +627,10 @@ impl ModeBank {
         let n = self.grid.n;
         let live = &self.osc[..self.live];
         // A lone oscillator (single-source drive, steady): its normal sum is a multiple of its
-        // tangential one, c_y/c_x, so one evaluation serves both.
-        let lone = live.len() == 1 && live[0].cx != 0.0;
+        // tangential one, c_y/c_x, so one evaluation serves both (not for the window
+        // reading, which needs the normal phasor itself).
+        let envelopes = reading == GridReading::Envelopes;
+        let lone = live.len() == 1 && live[0].cx != 0.0 && reading != GridReading::Window;
         let mut used = [false; 3];
         let Grid { tables, sums, .. } = &mut self.grid;
         let [ar, ai, br, bi, yr, yi] = sums;
@@ -659,6 +674,30 @@ impl ModeBank {
                 );
                 used[2] = true;
             }
+        }
+        if reading == GridReading::Window {
+            // A group no oscillator wrote holds a stale sum: zero it.
+            for (g, (re, im)) in [
+                (&mut *ar, &mut *ai),
+                (&mut *br, &mut *bi),
+                (&mut *yr, &mut *yi),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                if !used[g] {
+                    re.fill(0.0);
+                    im.fill(0.0);
+                }
+            }
+            // X = A − B (the signed tangential phasor), Y the normal one: Re(X Ȳ) and |Y|.
+            for j in 0..n {
+                let (xr, xi) = (ar[j] - br[j], ai[j] - bi[j]);
+                wa[j] = xr * yr[j] + xi * yi[j];
+                wy[j] = (yr[j] * yr[j] + yi[j] * yi[j]).sqrt();
+            }
+            wb.fill(0.0);
+            return;
         }
         for (out, (re, im), u) in [
             (&mut *wa, (&ar[..], &ai[..]), used[0]),
@@ -734,6 +773,20 @@ impl ModeBank {
             zy = zy.add(p.scale(o.cy));
         }
         (za.modulus(), zb.modulus(), zy.modulus())
+    }
+
+    /// The window reading at the current grid point (the per-substep reference of
+    /// [`ModeBank::grid_sums`] with [`GridReading::Window`]): `(Re(X Ȳ), |Y|)` [N², N], with
+    /// `X = Σ s c_x p` the signed tangential phasor (electrode A's tones +, B's −) and
+    /// `Y = Σ c_y p` the normal one.
+    pub fn lumped_window(&self) -> (Real, Real) {
+        let (mut x, mut y) = (Cx::new(0.0, 0.0), Cx::new(0.0, 0.0));
+        for o in &self.osc[..self.live] {
+            let p = o.u.add(o.v);
+            x = x.add(p.scale(o.sign * o.cx));
+            y = y.add(p.scale(o.cy));
+        }
+        (x.re * y.re + x.im * y.im, y.modulus())
     }
 
     /// Tip-contact sums at the current grid point; `shift = e^{iψ}` is the ellipse phase
@@ -829,8 +882,8 @@ mod tests {
 
     /// The grid evaluation against the per-substep recurrence it replaced, over cycles of a
     /// single-source and a DSDF-like waveform (one or two tones, one detuned mode, Q = 200
-    /// building up, then an electrode switch so both electrodes ring): within 1e-12 of the
-    /// amplitude.
+    /// building up, then an electrode switch so both electrodes ring), in each of the three
+    /// readings: within 1e-12 of the amplitude.
     #[test]
     fn grid_matches_the_recurrence() {
         use resodrive_core::{Electrode, ModeDirection, Tone, Waveform};
@@ -881,18 +934,31 @@ mod tests {
                 });
             }
             let t0 = cycle as Real * period;
-            for envelopes in [true, false] {
+            for reading in [
+                GridReading::Envelopes,
+                GridReading::Instant,
+                GridReading::Window,
+            ] {
                 bank.begin_cycle(&w, &modes, t0, h, period, 0.5 * h);
                 let mut reference = bank.clone();
-                bank.grid_sums(envelopes, &mut wa, &mut wb, &mut wy);
+                bank.grid_sums(reading, &mut wa, &mut wb, &mut wy);
                 for j in 0..n {
-                    let (a, b, y) = if envelopes {
-                        reference.lumped_envelopes()
-                    } else {
-                        reference.lumped()
+                    let (a, b, y) = match reading {
+                        GridReading::Envelopes => reference.lumped_envelopes(),
+                        GridReading::Instant => reference.lumped(),
+                        GridReading::Window => {
+                            let (projection, y) = reference.lumped_window();
+                            // The projection is a product of two forces: N² to N by |Y|.
+                            (projection / y.max(1.0), 0.0, y)
+                        }
                     };
                     reference.advance();
-                    for (got, want) in [(wa[j], a), (wb[j], b), (wy[j], y)] {
+                    let a_got = if reading == GridReading::Window {
+                        wa[j] / wy[j].max(1.0)
+                    } else {
+                        wa[j]
+                    };
+                    for (got, want) in [(a_got, a), (wb[j], b), (wy[j], y)] {
                         worst = worst.max((got - want).abs());
                     }
                 }

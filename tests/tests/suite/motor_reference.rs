@@ -3,7 +3,7 @@
 //! `resonant_plate/reference.rs`, over random stages: waveforms (one or two tones, amplitude
 //! steps, silent cycles, electrode switches), mode Q and detuning, the five friction laws at
 //! the tip, a Coulomb or Stribeck guide, texture, scatter and direction asymmetry, the four
-//! readings of eq. 2, moving mass, external force, guide load and hard stops.
+//! readings of eq. 2 (the averaged one with either reading of a tangential-only tone), moving mass, external force, guide load and hard stops.
 //!
 //! Every substep's position, velocity, drive force, normal load, tip and guide friction and
 //! rocking angle, and every cycle's outputs, must agree within the bounds below. The fast
@@ -47,8 +47,8 @@ use resodrive::core::{
 };
 use resodrive::friction::FrictionLaw;
 use resodrive::motor::{
-    Contacts, CycleInput, CycleOutput, ModeResonance, Modes, MotorModel, NormalLoad, ResonantPlate,
-    SubstepProbe, TravelLimits,
+    AveragedTangential, Contacts, CycleInput, CycleOutput, ModeResonance, Modes, MotorModel,
+    NormalLoad, ResonantPlate, SubstepProbe, TravelLimits,
 };
 
 /// Relative bound on forces, velocity and position (see the module docs).
@@ -82,6 +82,8 @@ impl SubstepProbe for Frames {
 #[derive(Clone, Debug)]
 struct Case {
     reading: NormalLoad,
+    /// The averaged reading's `averaged_tangential = "dither"` (other readings: `summed`).
+    dither: bool,
     law: usize,
     stribeck_guide: bool,
     mu_static: Real,
@@ -147,8 +149,9 @@ fn case() -> impl Strategy<Value = Case> {
         ),
         any::<u64>(),
     );
-    (stage, load).prop_map(|(s, l)| Case {
+    (stage, load, any::<bool>()).prop_map(|(s, l, dither)| Case {
         reading: s.0,
+        dither: dither && s.0 == NormalLoad::Averaged,
         law: s.1,
         stribeck_guide: s.2,
         mu_static: s.3,
@@ -220,6 +223,9 @@ fn guide_law(c: &Case) -> Box<dyn FrictionLaw> {
 fn motor(c: &Case) -> ResonantPlate {
     let mut m = ResonantPlate::default();
     m.normal_load = c.reading;
+    if c.dither {
+        m.averaged_tangential = AveragedTangential::Dither;
+    }
     m.modes = Modes {
         oblique: ModeResonance {
             resonance_hz: Some(c.f1_hz + c.detune_hz),
@@ -347,6 +353,15 @@ fn compare(c: &Case) -> Result<Worst, String> {
     let scale_angle = scale_f * fast.rocking_lever_m() / fast.rocking_stiffness_n_m_per_rad();
     let h = clock.substep_s();
     let sensitivity = law_sensitivity(c, scale_f);
+    // m/h [N s/m]: the stopping force's sensitivity to v of the Karnopp laws (Coulomb,
+    // Stribeck; the guide's too, whose Stribeck slope is (0.005 − 0.003)·N·√2e^{−1/2}/v_s).
+    let mass_per_h = c.mass_kg / h;
+    let karnopp = if c.law <= 1 { mass_per_h } else { 0.0 };
+    let guide_slope = if c.stribeck_guide {
+        0.1 + 0.002 * c.guide_load_n * 2.0_f64.sqrt() * (-0.5_f64).exp() / 1e-4
+    } else {
+        0.0
+    };
     let mut worst = Worst::default();
     for k in 0..CYCLES {
         let w = waveform(c, k, a_max);
@@ -359,8 +374,11 @@ fn compare(c: &Case) -> Result<Worst, String> {
             travel,
         };
         let (mut f_fast, mut f_ref) = (Frames::default(), Frames::default());
-        // Each substep's start state in the two loops (the last frame's end state).
+        // Each substep's start state in the two loops (the last frame's end state), and the
+        // guide friction's difference at the last substep (the drive law reads it; 0 at a
+        // cycle start, where both loops start from 0).
         let (mut start_fast, mut start_ref) = (s_fast, s_ref);
+        let mut guide_last: Real = 0.0;
         let o_fast = fast.integrate_cycle(
             &input,
             &w,
@@ -441,14 +459,18 @@ fn compare(c: &Case) -> Result<Worst, String> {
                 (start_fast.position_m - start_ref.position_m).abs(),
                 (start_fast.velocity_m_s - start_ref.velocity_m_s).abs(),
             );
+            // A Karnopp law that stops the slider within the substep returns the force that
+            // stops it, applied + m v/h (K_v holds m/h), and a stuck one the applied force,
+            // which holds the other contact's last force: their differences pass on.
             check(
                 "friction",
                 j,
                 a.friction_n,
                 b.friction_n,
-                bound_f + sensitivity.0 * dx + sensitivity.1 * dv,
+                bound_f + sensitivity.0 * dx + (sensitivity.1 + karnopp) * dv + guide_last,
                 &mut worst.friction,
             )?;
+            let drive_diff = (a.friction_n - b.friction_n).abs();
             start_fast = AxisState {
                 position_m: a.position_m,
                 velocity_m_s: a.velocity_m_s,
@@ -462,9 +484,10 @@ fn compare(c: &Case) -> Result<Worst, String> {
                 j,
                 a.guide_friction_n,
                 b.guide_friction_n,
-                bound_f,
+                bound_f + (guide_slope + mass_per_h) * dv + drive_diff,
                 &mut worst.guide,
             )?;
+            guide_last = (a.guide_friction_n - b.guide_friction_n).abs();
             check(
                 "velocity",
                 j,
@@ -567,5 +590,163 @@ proptest! {
             }
             Err(e) => prop_assert!(false, "{e}"),
         }
+    }
+}
+
+/// The drive force of one cycle's substeps under DSDF's two tones (ideal modes, electrode A:
+/// `a1` oblique at f1, `a2` tangential at f1 + f_servo, both of phase 0), from the fast kernel
+/// and from the reference loop, for `reading` of a tangential-only tone.
+fn dsdf_forces(tangential: AveragedTangential, a1: Real, a2: Real) -> [Vec<Real>; 2] {
+    let clock = ServoClock::new(20_000.0, 256);
+    let f1 = 155e3;
+    let mut w = Waveform::silent();
+    w.electrode = Electrode::Forward;
+    w.push(Tone {
+        amplitude_n: a1,
+        frequency_hz: f1,
+        phase_rad: 0.0,
+        mode: ModeDirection::OBLIQUE,
+    });
+    w.push(Tone {
+        amplitude_n: a2,
+        frequency_hz: f1 + 20e3,
+        phase_rad: 0.0,
+        mode: ModeDirection::TANGENTIAL,
+    });
+    let input = CycleInput {
+        clock,
+        cycle: 3,
+        moving_mass_kg: 0.3,
+        external_force_n: 0.0,
+        guide_normal_load_n: 0.0,
+        travel: TravelLimits::UNLIMITED,
+    };
+    let mut plate = ResonantPlate::default();
+    plate.normal_load = NormalLoad::Averaged;
+    plate.averaged_tangential = tangential;
+    plate.validate(&clock).expect("a valid plate");
+    plate.reset(0);
+    let mut reference = plate.clone();
+    let case = Case {
+        law: 0,
+        mu_static: 0.3,
+        mu_ratio: 2.0 / 3.0,
+        ..any_case()
+    };
+    let (mut d, mut g) = (drive_law(&case), guide_law(&case));
+    let (mut fast, mut slow) = (Frames::default(), Frames::default());
+    plate.integrate_cycle(
+        &input,
+        &w,
+        &mut AxisState::default(),
+        Contacts {
+            drive: d.as_mut(),
+            guide: g.as_mut(),
+        },
+        &mut fast,
+    );
+    let (mut d, mut g) = (drive_law(&case), guide_law(&case));
+    reference.integrate_cycle_reference(
+        &input,
+        &w,
+        &mut AxisState::default(),
+        Contacts {
+            drive: d.as_mut(),
+            guide: g.as_mut(),
+        },
+        &mut slow,
+    );
+    [fast, slow].map(|f| f.0.iter().map(|s| s.drive_force_n).collect())
+}
+
+/// A case with every random part at its neutral value (for the fixed tests below).
+fn any_case() -> Case {
+    Case {
+        reading: NormalLoad::Averaged,
+        dither: false,
+        law: 0,
+        stribeck_guide: false,
+        mu_static: 0.3,
+        mu_ratio: 2.0 / 3.0,
+        q_oblique: 0.0,
+        detune_hz: 0.0,
+        q_tangential: 0.0,
+        texture: 0.0,
+        scatter: 0.0,
+        asymmetry: 0.0,
+        damping_ratio: 0.02,
+        mass_kg: 0.3,
+        external_n: 0.0,
+        guide_load_n: 0.0,
+        travel_m: None,
+        start_m: 0.0,
+        substeps: 256,
+        f1_hz: 155e3,
+        phases: (0.0, 0.0),
+        two_tones: true,
+        cycles: vec![(1.0, 1.0, false); CYCLES],
+        seed: 0,
+    }
+}
+
+/// The dither reading against its closed form: with ideal modes the f1 phasor is `a1 e^{iω1 t}`
+/// and the f2 one `a2 e^{iω2 t}`, so `Re(p2 p̄1)/|p1| = a2 cos(2π f_servo t)` and the push is
+/// `(a1 + a2 cos(2π f_servo t))/π` at each substep midpoint t (summed: `|a1 + a2 e^{iδ}|/π`).
+/// Both loops within 1e-12 of a1. With a2 > a1 the dither push turns negative at the beat's
+/// trough, `(a1 − a2)/π`: a two-sided dither, where the summed reading never pulls.
+#[test]
+fn dither_reading_matches_its_closed_form() {
+    let (a1, a2) = (6.0, 9.0);
+    let h = 1.0 / (20_000.0 * 256.0);
+    let t0 = 3.0 / 20_000.0;
+    for tangential in [AveragedTangential::Dither, AveragedTangential::Summed] {
+        let [fast, slow] = dsdf_forces(tangential, a1, a2);
+        assert_eq!(fast.len(), 256);
+        for (j, (f, s)) in fast.iter().zip(&slow).enumerate() {
+            let delta = std::f64::consts::TAU * 20e3 * (t0 + (j as Real + 0.5) * h);
+            let want = match tangential {
+                AveragedTangential::Dither => (a1 + a2 * delta.cos()) / std::f64::consts::PI,
+                AveragedTangential::Summed => {
+                    (a1 * a1 + a2 * a2 + 2.0 * a1 * a2 * delta.cos()).sqrt() / std::f64::consts::PI
+                }
+            };
+            for (what, got) in [("kernel", f), ("reference", s)] {
+                assert!(
+                    (got - want).abs() <= 1e-12 * a1,
+                    "{tangential:?} {what} substep {j}: {got} against {want}"
+                );
+            }
+        }
+        let least = fast.iter().copied().fold(Real::INFINITY, Real::min);
+        match tangential {
+            AveragedTangential::Dither => assert!(
+                least < 0.99 * (a1 - a2) / std::f64::consts::PI,
+                "pulls at the trough: {least}"
+            ),
+            AveragedTangential::Summed => assert!(least >= 0.0, "never pulls: {least}"),
+        }
+    }
+}
+
+/// One oblique tone (single source): the dither reading gives the summed reading's push
+/// within rounding (the tangential phasor is the normal one), the kernel against the kernel
+/// and the reference against the reference:
+/// `Re(X Ȳ)/|Y|` with `X = Y` is `|Y|²/|Y|` against `|Y|`: on the dither side the squared
+/// modulus (two products and a sum, ≤ 3 ulp of |Y|²), its root, the quotient and the 1/π
+/// (≤ 6 ulp), on the summed side the modulus and the 1/π (≤ 3 ulp), both from the same
+/// phasor sums: within 16 ulp (9 measured).
+#[test]
+fn dither_reading_of_a_single_tone_is_the_summed_one() {
+    let [dither, dither_ref] = dsdf_forces(AveragedTangential::Dither, 7.0, 0.0);
+    let [summed, summed_ref] = dsdf_forces(AveragedTangential::Summed, 7.0, 0.0);
+    for (((d, r), s), t) in dither.iter().zip(&dither_ref).zip(&summed).zip(&summed_ref) {
+        assert!(
+            (d - s).abs() <= 16.0 * Real::EPSILON * s.abs(),
+            "{d} against {s}"
+        );
+        assert!(
+            (r - t).abs() <= 16.0 * Real::EPSILON * t.abs(),
+            "{r} against {t}"
+        );
     }
 }

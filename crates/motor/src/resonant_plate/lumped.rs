@@ -11,8 +11,9 @@
 //! `motor_reference` property test), and the held runs equal the substep path bit for bit
 //! (`perf_dispatch` test). docs/performance.md has the figures.
 
-use super::{NormalLoad, PlateState, ResonantPlate, Sums, friction_variation};
+use super::{AveragedTangential, NormalLoad, PlateState, ResonantPlate, Sums, friction_variation};
 use crate::lanes;
+use crate::modes::GridReading;
 use crate::rocking::RockingState;
 use crate::texture::TextureCursor;
 use crate::{CycleInput, Slider, SliderStep, SubstepProbe};
@@ -155,6 +156,7 @@ impl ResonantPlate {
         };
         let press = 2.0 * self.preload_n; // eq. 2: N = 2F_p − F_acy
         let reading = self.normal_load;
+        let dither = self.averaged_tangential == AveragedTangential::Dither;
         let lever = self.rocking_lever_m();
         let varies = !PLAIN && (self.texture_amplitude != 0.0 || self.scatter != 0.0);
         let asym = if PLAIN { 0.0 } else { self.direction_asymmetry };
@@ -178,9 +180,23 @@ impl ResonantPlate {
         } = grid;
         // 1. The modes at every substep (independent of the slider in the lumped model):
         // then wa becomes F_acx and wy the normal load N, in place.
-        modes.grid_sums(reading == NormalLoad::Averaged, force, wb, normal);
+        let grid_reading = match reading {
+            NormalLoad::Averaged if dither => GridReading::Window,
+            NormalLoad::Averaged => GridReading::Envelopes,
+            _ => GridReading::Instant,
+        };
+        modes.grid_sums(grid_reading, force, wb, normal);
         let (force, wb, normal) = (&mut force[..n], &wb[..n], &mut normal[..n]);
         match reading {
+            // The tangential motion's carrier mean over the f1 push window, Re(X Ȳ)/(π|Y|),
+            // and the load's, 2F_p − |Y|/π (`AveragedTangential::Dither`).
+            NormalLoad::Averaged if dither => {
+                for (f, w) in force.iter_mut().zip(normal.iter_mut()) {
+                    let y = *w;
+                    *f = if y > 0.0 { *f / y * FRAC_1_PI } else { 0.0 };
+                    *w = (press - y * FRAC_1_PI).max(0.0);
+                }
+            }
             // Carrier means of the rectified push and load: envelope/π each (eqs. 2, 6
             // averaged over one 156 kHz period).
             NormalLoad::Averaged => {

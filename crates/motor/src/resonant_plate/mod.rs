@@ -90,6 +90,37 @@ pub enum NormalLoad {
     Averaged,
 }
 
+/// How the averaged contact (`normal_load = "averaged"`) reads a tangential-only tone (DSDF's
+/// f2, `c_y = 0`), stage key `averaged_tangential`.
+///
+/// With `p1` the phasor of the oblique tones' tangential motion (whose normal part `Y` sets
+/// the load) and `p2` that of the tangential-only tones:
+///
+/// - `summed` (default): the pusher cannot pull, so the two add before the rectification:
+///   `F̄_acx = s·|p1 + p2|/π` (the envelope of the superposed tones, [`NormalLoad::Averaged`]).
+/// - `dither`: the f2 tone moves the tip tangentially only, "and the displacement in the
+///   y-axis direction remains constant" (paper, Sec. III-B): it makes no push window of its
+///   own. The tip is engaged while the f1 motion pushes (the half carrier period where the
+///   oblique motion is forward); there it carries the slider with the f2 motion too, in
+///   either direction. Over one f1 period the mean of a sinusoid of amplitude `|p2|` and
+///   relative phase `δ` over that half period is `|p2| cos δ/π` (`(1/2π)∫₀^π sin(θ + δ) dθ`),
+///   so `F̄_acx = (|p1| + Re(p2 p̄1)/|p1|)/π`: the f1 push with a two-sided tangential dither
+///   under it, beating at f2 − f1; the normal load stays `2F_p − |Y|/π` (f2 adds no normal
+///   motion). In general `F̄_acx = Re(X Ȳ)/(π|Y|)`, `X` the signed tangential phasor of all
+///   tones (electrode B's negative), `Y` the normal one, and 0 where no tone moves the tip
+///   normally (`Y = 0`: no window). For a single tone with `c_x c_y > 0` this is the same
+///   push as `summed` (`X = ±(c_x/c_y) Y`), within rounding.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AveragedTangential {
+    /// `F̄_acx = s·|p1 + p2|/π` (today's reading; the default).
+    #[default]
+    Summed,
+    /// `F̄_acx = Re(X Ȳ)/(π|Y|)`: the tangential tone as a two-sided dither under the f1
+    /// push window.
+    Dither,
+}
+
 /// Contact model between the vibrator tip and the slider.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -141,6 +172,10 @@ pub struct ResonantPlate {
     pub normal_load: NormalLoad,
     /// Contact model (`"lumped"` default, or `"tip"`).
     pub contact: ContactKind,
+    /// How the averaged contact reads a tangential-only tone ([`AveragedTangential`]:
+    /// `"summed"` default, or `"dither"`; needs `normal_load = "averaged"` and the lumped
+    /// contact).
+    pub averaged_tangential: AveragedTangential,
 
     /// Length of the piezo plate l [m] (Table I: 25 mm).
     pub vibrator_length_m: Real,
@@ -230,6 +265,7 @@ impl Default for ResonantPlate {
             max_amplitude_n: 20.0,
             normal_load: NormalLoad::Rectified,
             contact: ContactKind::Lumped,
+            averaged_tangential: AveragedTangential::Summed,
             vibrator_length_m: table1::LENGTH_M,
             vibrator_width_m: table1::WIDTH_M,
             cog_distance_m: table1::COG_DISTANCE_M,
@@ -553,6 +589,14 @@ impl MotorModel for ResonantPlate {
             ));
         }
         ParamError::non_negative("rocking_damping_ratio", self.rocking_damping_ratio)?;
+        if self.averaged_tangential == AveragedTangential::Dither
+            && (self.normal_load != NormalLoad::Averaged || self.contact != ContactKind::Lumped)
+        {
+            return Err(ParamError::new(
+                "averaged_tangential",
+                "\"dither\" is a reading of the averaged lumped contact: it needs normal_load = \"averaged\" and contact = \"lumped\" (or use averaged_tangential = \"summed\")",
+            ));
+        }
         self.modes.validate().map_err(|e| e.within("modes"))?;
         for (key, mode) in [
             ("modes.oblique.resonance_hz", &self.modes.oblique),

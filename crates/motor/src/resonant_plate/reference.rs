@@ -8,7 +8,7 @@
 //! laws' `step`. The `motor_reference` property test holds the fast kernel to it. It calls
 //! both laws at every substep and vectorizes nothing: slow, and never used by a run.
 
-use super::{ContactKind, NormalLoad, ResonantPlate};
+use super::{AveragedTangential, ContactKind, NormalLoad, ResonantPlate};
 use crate::rocking::RockingState;
 use crate::{Contacts, CycleInput, CycleOutput, MotorModel, SubstepProbe};
 use resodrive_core::{AxisState, Real, SubstepFrame, Waveform};
@@ -59,18 +59,26 @@ impl ResonantPlate {
         for j in 0..n {
             // 1. Modes: w_x of electrode A's tones, of electrode B's, and w_y (MODEL.md §2);
             // 2. eq. 2 in the stage's reading: F_acx = s·max(0, w_x), N = max(0, 2F_p − F_acy).
-            let (f_acx, normal) = if self.normal_load == NormalLoad::Averaged {
-                // Carrier means of the rectified push and load: envelope E/π.
-                let (ea, eb, ey) = modes.lumped_envelopes();
-                ((ea - eb) / PI, (press - ey / PI).max(0.0))
-            } else {
-                let (wa, wb, wy) = modes.lumped();
-                match self.normal_load {
-                    NormalLoad::Signed => (wa - wb, (press - wy).max(0.0)),
-                    NormalLoad::Gated if wy < 0.0 => (0.0, 0.0), // tip lifted off
-                    _ => (wa.max(0.0) - wb.max(0.0), (press - wy.max(0.0)).max(0.0)),
-                }
-            };
+            let averaged = self.normal_load == NormalLoad::Averaged;
+            let (f_acx, normal) =
+                if averaged && self.averaged_tangential == AveragedTangential::Dither {
+                    // The tangential motion X's carrier mean over the push window of the normal
+                    // motion Y, Re(X Ȳ)/(π|Y|) (none without normal motion), and the load's.
+                    let (projection, ey) = modes.lumped_window();
+                    let push = if ey > 0.0 { projection / ey / PI } else { 0.0 };
+                    (push, (press - ey / PI).max(0.0))
+                } else if averaged {
+                    // Carrier means of the rectified push and load: envelope E/π.
+                    let (ea, eb, ey) = modes.lumped_envelopes();
+                    ((ea - eb) / PI, (press - ey / PI).max(0.0))
+                } else {
+                    let (wa, wb, wy) = modes.lumped();
+                    match self.normal_load {
+                        NormalLoad::Signed => (wa - wb, (press - wy).max(0.0)),
+                        NormalLoad::Gated if wy < 0.0 => (0.0, 0.0), // tip lifted off
+                        _ => (wa.max(0.0) - wb.max(0.0), (press - wy.max(0.0)).max(0.0)),
+                    }
+                };
             modes.advance();
             // 3. Slider with friction, eq. 6: m ẍ = F_acx + F_ext − F_f(ẋ, N) − F_guide.
             let (x, v) = (state.position_m, state.velocity_m_s);
