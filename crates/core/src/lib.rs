@@ -11,7 +11,7 @@ mod trace;
 mod waveform;
 
 pub use clock::ServoClock;
-pub use error::{Error, ParamError, Validate};
+pub use error::{Error, InputError, ParamError, Validate};
 pub use trace::{AxisFrame, SubstepFrame, TraceSink};
 pub use waveform::{Electrode, MAX_TONES, ModeDirection, Tone, WaveShape, Waveform};
 

@@ -38,7 +38,7 @@ pub use experiments::{
 };
 
 use crate::experiment::{self, RunSpec};
-use crate::stage::{LoadedStage, StageConfig, parse_stage};
+use crate::stage::{InputError, LoadedStage, StageConfig, parse_stage, text_of};
 use crate::trajectory::Trajectory;
 use resodrive_core::{Error, Real, SubstepFrame};
 use serde::{Deserialize, Serialize};
@@ -225,7 +225,7 @@ impl Plan {
 }
 
 /// Loads the stage and builds every run. Bad input (stage file, `--set`, a sensitivity
-/// override the stage rejects) is an [`Error::Input`] naming it.
+/// override the stage rejects) is an [`Error::Located`] naming it.
 pub fn plan(options: &Options) -> Result<Plan, Error> {
     if !(options.duration_scale.is_finite() && options.duration_scale > 0.0) {
         return Err(Error::Input(format!(
@@ -234,15 +234,16 @@ pub fn plan(options: &Options) -> Result<Plan, Error> {
         )));
     }
     let file = options.stage_path.display().to_string();
-    let source = std::fs::read_to_string(&options.stage_path)
-        .map_err(|e| Error::Input(format!("{file}: cannot read: {e}")))?;
+    let bytes = std::fs::read(&options.stage_path)
+        .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
+    let source = text_of(bytes, &file)?;
     let base = parse_stage(&source, &file, &options.sets)?;
     let axis = base
         .config
         .axes
         .first()
         .map(|a| a.name.clone())
-        .ok_or_else(|| Error::Input(format!("{file}: the stage has no axis")))?;
+        .ok_or_else(|| InputError::new(&file, "the stage has no axis"))?;
     let mut builder = experiments::Builder::new(options, &base, &source, &file, &axis)?;
     let experiments = builder.build()?;
     let jobs = builder.into_jobs();

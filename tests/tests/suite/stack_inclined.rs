@@ -8,7 +8,7 @@ use crate::stack_support;
 
 use resodrive::sim::engine::Engine;
 use resodrive::sim::trajectory::Trajectory;
-use stack_support::{axis, one_moving, run, stage, workspace_root};
+use stack_support::{axis, one_moving, run, stage};
 
 const G: f64 = 9.81;
 

@@ -233,7 +233,10 @@ fn law_type(law: &dyn FrictionLaw) -> String {
 }
 
 fn read_input(path: &Path) -> Result<String, Error> {
-    std::fs::read_to_string(path).map_err(|e| Error::Input(format!("{}: {e}", path.display())))
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path)
+        .map_err(|e| resodrive::stage::InputError::new(&file, format!("cannot read: {e}")))?;
+    Ok(resodrive::stage::text_of(bytes, &file)?)
 }
 
 fn read_trace(path: &Path, column: &str) -> Result<Vec<TracePoint>, Error> {

@@ -1,7 +1,7 @@
 //! Table trajectories: checking, finite differences, interpolation and the CSV reader.
 
 use super::Trajectory;
-use resodrive_core::{Error, ParamError, Real, Setpoint};
+use resodrive_core::{Error, InputError, ParamError, Real, Setpoint};
 
 /// The column names a trajectory CSV may have (the first two are required).
 pub(super) const COLUMNS: [&str; 4] = ["t_s", "position_m", "velocity_m_s", "acceleration_m_s2"];
@@ -168,15 +168,28 @@ pub(super) fn derivative(times_s: &[Real], y: &[Real]) -> Vec<Real> {
 
 /// Parses a trajectory CSV (see [`Trajectory::from_csv_str`]).
 pub(super) fn parse_csv(text: &str, file_name: &str) -> Result<Trajectory, Error> {
-    let located =
-        |line: usize, message: String| Error::Input(format!("{file_name}:{line}: {message}"));
+    // An error at 1-based `line`, `column` (in characters), about column `key` of the table.
+    let at = |line: usize, column: usize, key: &str, message: String| -> Error {
+        InputError::new(file_name, message)
+            .at(line, column)
+            .key(key)
+            .into()
+    };
+    let located = |line: usize, message: String| at(line, 1, "", message);
+    // Each line with the number of characters its trimming took off the front.
     let mut lines = text
         .lines()
         .enumerate()
-        .map(|(i, line)| (i + 1, line.trim_start_matches('\u{feff}').trim()))
-        .filter(|(_, line)| !line.is_empty() && !line.starts_with('#'));
+        .map(|(i, raw)| {
+            let line = raw.trim_start_matches('\u{feff}').trim();
+            let lead = raw[..raw.len() - raw.trim_start_matches('\u{feff}').trim_start().len()]
+                .chars()
+                .count();
+            (i + 1, line, lead)
+        })
+        .filter(|(_, line, _)| !line.is_empty() && !line.starts_with('#'));
 
-    let Some((header_line, header)) = lines.next() else {
+    let Some((header_line, header, _)) = lines.next() else {
         return Err(located(
             1,
             format!(
@@ -220,25 +233,34 @@ pub(super) fn parse_csv(text: &str, file_name: &str) -> Result<Trajectory, Error
     let mut columns: [Vec<Real>; 4] = Default::default();
     let mut last_time: Option<Real> = None;
     let mut last_line = header_line;
-    for (line_no, line) in lines {
+    for (line_no, line, lead) in lines {
         last_line = line_no;
         let mut fields = 0;
-        for (field, text) in line.split(',').map(str::trim).enumerate() {
+        // 1-based character column where the current field starts.
+        let mut start = lead + 1;
+        for (field, raw) in line.split(',').enumerate() {
+            let field_start = start + (raw.chars().count() - raw.trim_start().chars().count());
+            start += raw.chars().count() + 1;
+            let text = raw.trim();
             fields += 1;
             let Some(&column) = field_column.get(field) else {
                 continue;
             };
             let name = COLUMNS[column];
             let value: Real = text.parse().map_err(|_| {
-                located(
+                at(
                     line_no,
-                    format!("malformed number `{text}` in column `{name}`"),
+                    field_start,
+                    name,
+                    format!("malformed number `{text}`"),
                 )
             })?;
             if !value.is_finite() {
-                return Err(located(
+                return Err(at(
                     line_no,
-                    format!("{name} must be finite, got `{text}`"),
+                    field_start,
+                    name,
+                    format!("must be finite, got `{text}`"),
                 ));
             }
             columns[column].push(value);
@@ -279,7 +301,7 @@ pub(super) fn parse_csv(text: &str, file_name: &str) -> Result<Trajectory, Error
         given(2, velocities_m_s),
         given(3, accelerations_m_s2),
     )
-    .map_err(|e| Error::Input(format!("{file_name}: {e}")))
+    .map_err(|p| InputError::new(file_name, p.message).key(p.key).into())
 }
 
 fn columns_list() -> String {
