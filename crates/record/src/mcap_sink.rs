@@ -1,7 +1,7 @@
 //! The MCAP trace: what Foxglove and the `mcap` readers open.
 
-use crate::chain::{AxisLink, FixedLink, KinematicChain, Pose};
-use crate::messages::{self, Stamp, TransformSource, time_ns};
+use crate::chain::{ChainFrames, KinematicChain};
+use crate::messages::{self, Stamp, time_ns};
 use crate::schemas;
 use crate::{RecordError, RecordResult};
 use mcap::records::{MessageHeader, Metadata};
@@ -66,7 +66,16 @@ pub struct McapConfig {
     pub compression_threads: u32,
     /// Target uncompressed chunk size [bytes] (default 1 MiB).
     pub chunk_size_bytes: u64,
+    /// Close the open chunk and flush the stream every this many servo cycles (default
+    /// [`FLUSH_EVERY_CYCLES`]: 0.5 s at 20 kHz), so a killed run leaves every chunk but the
+    /// last half second on disk for `resodrive recover`; 0 flushes only when a chunk fills.
+    /// Counted in cycles, not wall time, so the bytes stay the same run to run.
+    pub flush_every_cycles: u64,
 }
+
+/// Default of [`McapConfig::flush_every_cycles`]: 10 000 servo cycles (0.5 s at 20 kHz;
+/// about 1.2 MB of messages per axis, near the 1 MiB chunk size, so chunks stay full).
+pub const FLUSH_EVERY_CYCLES: u64 = 10_000;
 
 impl Default for McapConfig {
     fn default() -> Self {
@@ -76,6 +85,7 @@ impl Default for McapConfig {
             zstd_level: 1,
             compression_threads: 0,
             chunk_size_bytes: WriteOptions::DEFAULT_CHUNK_SIZE,
+            flush_every_cycles: FLUSH_EVERY_CYCLES,
         }
     }
 }
@@ -87,41 +97,6 @@ struct AxisChannels {
     substep: Option<u16>,
     substep_sequence: u32,
     substeps_seen: u64,
-}
-
-/// The chain with the latest joint positions, as `/tf` transforms: base, carriages, payload.
-struct ChainFrames {
-    base: Option<FixedLink>,
-    axes: Vec<(AxisLink, [Real; 3])>,
-    payload: Option<FixedLink>,
-    positions: Vec<Real>,
-}
-
-impl TransformSource for ChainFrames {
-    fn len(&self) -> usize {
-        usize::from(self.base.is_some()) + self.axes.len() + usize::from(self.payload.is_some())
-    }
-
-    fn get(&self, mut i: usize) -> (&str, &str, Pose) {
-        if let Some(base) = &self.base {
-            if i == 0 {
-                return (
-                    &base.parent_frame_id,
-                    &base.frame_id,
-                    Pose::fixed(base.offset_m),
-                );
-            }
-            i -= 1;
-        }
-        if let Some((link, unit)) = self.axes.get(i) {
-            let pose = Pose::joint(link.joint, link.offset_m, *unit, self.positions[i]);
-            return (&link.parent_frame_id, &link.frame_id, pose);
-        }
-        match &self.payload {
-            Some(p) => (&p.parent_frame_id, &p.frame_id, Pose::fixed(p.offset_m)),
-            None => unreachable!("transform index beyond len()"),
-        }
-    }
 }
 
 /// Writes a run as MCAP: JSON messages with `jsonschema` schemas, zstd chunks, summary and
@@ -148,6 +123,7 @@ pub struct McapSink<W: Write + Seek> {
     frames: ChainFrames,
     metrics_channel: u16,
     cycles: u64,
+    flush_every: u64,
     last_log_time_ns: u64,
     error: Option<RecordError>,
 }
@@ -240,14 +216,10 @@ impl<W: Write + Seek> McapSink<W> {
             tf_channel,
             tf_sequence: 0,
             tf_every: u64::from(config.tf_every),
-            frames: ChainFrames {
-                base: chain.base.clone(),
-                axes: chain.axes.iter().cloned().zip(units).collect(),
-                payload: chain.payload.clone(),
-                positions: vec![0.0; chain.axes.len()],
-            },
+            frames: ChainFrames::new(chain, units),
             metrics_channel,
             cycles: 0,
+            flush_every: config.flush_every_cycles,
             last_log_time_ns: 0,
             error: None,
         })
@@ -350,9 +322,7 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
             );
         }
         if self.tf_every > 0 && self.cycles.is_multiple_of(self.tf_every) {
-            for (q, frame) in self.frames.positions.iter_mut().zip(axes) {
-                *q = frame.position_m;
-            }
+            self.frames.update(axes);
             self.buf.clear();
             if let Err(e) = messages::write_frame_transforms(
                 &mut self.buf,
@@ -372,6 +342,13 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
             );
         }
         self.cycles += 1;
+        if self.flush_every > 0
+            && self.cycles.is_multiple_of(self.flush_every)
+            && let Some(w) = &mut self.writer
+            && let Err(e) = w.flush()
+        {
+            self.error = Some(e.into());
+        }
     }
 
     fn wants_substeps(&self) -> bool {

@@ -221,10 +221,7 @@ impl StageConfig {
 
     /// Checks the whole stage; the error's key is a full path (`axis[1].friction.mu_static`).
     pub fn validate(&self) -> Result<(), ParamError> {
-        ParamError::positive("servo_rate_hz", self.servo_rate_hz)?;
-        if self.substeps == 0 {
-            return Err(ParamError::new("substeps", "must be ≥ 1"));
-        }
+        self.clock().validate()?;
         ParamError::non_negative("gravity_m_s2", self.gravity_m_s2)?;
         if self.axes.is_empty() {
             return Err(ParamError::new(
@@ -311,9 +308,10 @@ impl StageConfig {
         let g = self.gravity_m_s2;
         let (sr, cr) = self.mounting.roll_rad.sin_cos();
         let (sp, cp) = self.mounting.pitch_rad.sin_cos();
-        // R = R_y(p) R_x(r); the world z axis in the base frame is the third row of R.
-        // R = [[cp, sp sr, sp cr], [0, cr, −sr], [−sp, cp sr, cp cr]].
-        [-g * sp * cr, g * sr, -g * cp * cr]
+        // R = R_y(p) R_x(r); the world z axis in the base frame is Rᵀ e_z, the third row
+        // of R = [[cp, sp sr, sp cr], [0, cr, −sr], [−sp, cp sr, cp cr]]: a positive pitch
+        // tips the base's +x end down, so gravity along base x is +g sin p.
+        [g * sp, -g * cp * sr, -g * cp * cr]
     }
 }
 
@@ -446,6 +444,12 @@ impl AxisConfig {
         ParamError::non_negative("guide_preload_n", self.guide_preload_n)?;
         self.motor.validate(clock).map_err(|e| e.within("motor"))?;
         self.drive.validate(clock).map_err(|e| e.within("drive"))?;
+        let shape = self.drive.shape();
+        if let Some(e) =
+            resodrive_motor::shape_mismatch(&*self.motor, &shape, self.drive.typetag_name())
+        {
+            return Err(e);
+        }
         let carrier = self.drive.max_frequency_hz(clock);
         let needed = clock.min_substeps_for(carrier);
         if clock.substeps < needed {

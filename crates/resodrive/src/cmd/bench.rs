@@ -1,5 +1,5 @@
 //! `resodrive bench [--json] [--seconds S]`: servo-step throughput per friction law, drive
-//! and stage (issue 7; docs/performance.md).
+//! and stage (docs/performance.md).
 //!
 //! Cases: `single_axis/<law>/<drive>` (`stages/piline-single-axis.toml` with `--set`
 //! overrides, law ∈ coulomb, stribeck, lugre; drive ∈ single_source, dsdf) and
@@ -55,7 +55,7 @@ pub struct Args {
     pub cycles: Option<u64>,
 }
 
-/// Default commanded velocity [mm/s]: the long, slow experiments of issue 7 (0.001 mm/s).
+/// Default commanded velocity [mm/s]: the long, slow experiments (0.001 mm/s).
 pub const DEFAULT_VELOCITY_MM_S: Real = 0.001;
 
 /// One case's figures (medians).
@@ -309,9 +309,14 @@ pub fn run(args: Args) -> Result<(), Error> {
     let dir = stages_dir(&args.stages);
     let single = dir.join("piline-single-axis.toml");
     let xy = dir.join("u781-xy.toml");
+    // The first failed write to standard output, returned at the end (printing stops there).
+    let failed: std::cell::RefCell<Option<Error>> = std::cell::RefCell::new(None);
     let say = |line: String| {
-        if !args.json {
-            println!("{line}");
+        if !args.json
+            && failed.borrow().is_none()
+            && let Err(e) = crate::outln!("{line}")
+        {
+            *failed.borrow_mut() = Some(e);
         }
     };
     say(format!(
@@ -391,6 +396,9 @@ pub fn run(args: Args) -> Result<(), Error> {
         dispatch_overhead,
         parallel_speedup,
     };
+    if let Some(e) = failed.take() {
+        return Err(e);
+    }
     if args.json {
         super::common::print_json(&report)?;
     }

@@ -7,8 +7,11 @@ pub mod friction;
 pub mod inspect;
 pub mod plugins;
 pub mod records;
+pub mod recover;
 pub mod reproduce;
 pub mod run;
+pub mod serve;
+pub mod sweep;
 
 use clap::{Parser, Subcommand};
 use resodrive::core::Error;
@@ -37,6 +40,12 @@ enum Command {
     Reproduce(reproduce::Args),
     /// Servo-step throughput per friction law, drive and stage; real-time factors.
     Bench(bench::Args),
+    /// Rewrite a killed run's MCAP (`F.partial`) into a valid file of its complete chunks.
+    Recover(recover::Args),
+    /// Parameter sweeps: plan the cases, run a shard of them on every core, merge shards.
+    Sweep(sweep::Args),
+    /// A virtual PI C-867: GCS 2.0 over TCP for PIPython in front of the simulated stage.
+    Serve(serve::Args),
 }
 
 /// Runs the chosen subcommand.
@@ -49,5 +58,8 @@ pub fn dispatch(cli: Cli) -> Result<(), Error> {
         Command::Friction(args) => friction::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Recover(args) => recover::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Serve(args) => serve::run(args),
     }
 }

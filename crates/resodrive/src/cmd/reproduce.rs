@@ -180,21 +180,21 @@ pub fn run(args: Args) -> Result<(), Error> {
     } else {
         let r = &outcome.results;
         let met = r.targets.iter().filter(|t| t.pass).count();
-        println!(
+        crate::outln!(
             "{}: {} runs in {:.1} s; {met} of {} targets met; report in {}",
             r.meta.stage,
             r.meta.runs,
             r.meta.wall_s,
             r.targets.len(),
             report_path.display()
-        );
+        )?;
         for t in &r.targets {
-            println!(
+            crate::outln!(
                 "  {:7} {}: {}",
                 if t.pass { "meets" } else { "MISSES" },
                 t.id,
                 t.simulation
-            );
+            )?;
         }
     }
     if outcome.results.meta.interrupted {
@@ -265,12 +265,9 @@ fn write_sounds(out: &Path, outcome: &mut Reproduction) -> Result<Vec<(String, S
                 if own_peak > 0.0 { 20.0 * (own_peak * gain).log10() } else { -120.0 }
             ),
         ));
-        for row in outcome
-            .results
-            .noise
-            .iter_mut()
-            .filter(|r| r.velocity_mm_s == SOUND_VELOCITY_MM_S && r.drive == *drive)
-        {
+        for row in outcome.results.noise.iter_mut().filter(|r| {
+            r.axis == plot.axis && r.velocity_mm_s == SOUND_VELOCITY_MM_S && r.drive == *drive
+        }) {
             row.wav_file = Some(name.clone());
             row.wav_gain_full_scale_per_m_s = Some(gain);
         }

@@ -39,7 +39,7 @@ pub fn workspace_root() -> PathBuf {
         .to_path_buf()
 }
 
-/// `stages/piline-single-axis.toml`: the one-axis PILine stage of issue 3.
+/// `stages/piline-single-axis.toml`: the one-axis PILine stage.
 pub fn piline_stage() -> PathBuf {
     workspace_root().join("stages/piline-single-axis.toml")
 }
@@ -190,12 +190,7 @@ pub fn python() -> Command {
 /// exit status 3) fails the test, never skips it.
 pub fn read_with_python(mcap: &Path, wav: &Path) -> serde_json::Value {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("python/read_mcap.py");
-    let output = match python()
-        .arg(&script)
-        .arg(mcap)
-        .arg(wav)
-        .output()
-    {
+    let output = match python().arg(&script).arg(mcap).arg(wav).output() {
         Ok(output) => output,
         Err(e) => panic!(
             "cannot run python3 ({e}): this test needs python3 with the `mcap` package \

@@ -99,23 +99,24 @@ pub fn draw_all(dir: &Path, r: &Reproduction) -> Vec<String> {
         }
     }
     for p in &r.plots.noise {
-        let name = r
-            .results
-            .noise
-            .iter()
-            .find(|row| row.velocity_mm_s == p.velocity_mm_s)
-            .map(|row| row.figure.clone())
-            .unwrap_or_else(|| format!("noise_spectrum_{}mm_s.png", num(p.velocity_mm_s)));
-        keep(figure!(dir, &name, (1200, 700), draw_noise, p));
+        keep(figure!(dir, &p.figure, (1200, 700), draw_noise, p));
     }
     for p in &r.plots.force {
         keep(figure!(dir, &p.figure, (1200, 800), draw_force, p));
     }
     if !r.results.sensitivity.is_empty() {
+        // 100 px per point label ("encoder 0.1 nm" at 12 px is ≈ 90 px), at least 1400.
+        let points = r
+            .results
+            .sensitivity
+            .iter()
+            .map(|s| (&s.parameter, &s.label))
+            .collect::<std::collections::BTreeSet<_>>()
+            .len() as u32;
         keep(figure!(
             dir,
             SENSITIVITY_FIGURE,
-            (1400, 700),
+            ((100 * points + 180).max(1400), 700),
             draw_sensitivity,
             &r.results
         ));
@@ -455,15 +456,38 @@ where
     let t: Vec<Real> = p.frames.iter().map(|f| f.t_s * 1e6).collect();
     let (t0, t1) = range(t.iter().copied());
     let series: [(&str, RGBColor, Field); 3] = [
-        ("drive force F_acx [N]", RGBColor(200, 60, 40), |f| {
-            f.drive_force_n
-        }),
+        (
+            "drive force F_acx (averaged reading: carrier mean) [N]",
+            RGBColor(200, 60, 40),
+            |f| f.drive_force_n,
+        ),
         ("tip friction [N]", RGBColor(30, 90, 200), |f| f.friction_n),
         ("normal load N [N]", RGBColor(0, 140, 0), |f| {
             f.normal_load_n
         }),
     ];
-    let (lo, hi) = range(series.iter().flat_map(|(_, _, g)| p.frames.iter().map(g)));
+    // In the averaged reading the substep force is the carrier mean E/π of the rectified
+    // push; the pulses under it are E·max(0, sin 2πf1t): their heights are the model's, their
+    // timing follows f1 alone (the DSDF carrier's phase drift against f1 is not kept).
+    let pulses: Option<Vec<(Real, Real)>> = match (p.carrier_averaged, p.carrier_hz) {
+        (true, Some(f1)) => Some(
+            p.frames
+                .iter()
+                .map(|fr| {
+                    let e = std::f64::consts::PI * fr.drive_force_n.abs();
+                    let phase = (std::f64::consts::TAU * f1 * fr.t_s).sin();
+                    (fr.t_s * 1e6, fr.drive_force_n.signum() * e * phase.max(0.0))
+                })
+                .collect(),
+        ),
+        _ => None,
+    };
+    let (lo, hi) = range(
+        series
+            .iter()
+            .flat_map(|(_, _, g)| p.frames.iter().map(g))
+            .chain(pulses.iter().flatten().map(|(_, y)| *y)),
+    );
     let mut chart = ChartBuilder::on(&top)
         .caption(
             format!(
@@ -484,6 +508,13 @@ where
         .y_desc("force [N]")
         .label_style((FAMILY, 14))
         .draw()?;
+    if let Some(pulses) = &pulses {
+        let c = RGBColor(240, 170, 150);
+        chart
+            .draw_series(LineSeries::new(pulses.iter().copied(), c))?
+            .label("carrier pulses E·max(0, sin 2πf1t) under the averaged push [N]")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+    }
     for (name, c, g) in series {
         chart
             .draw_series(LineSeries::new(
@@ -549,7 +580,8 @@ where
     let value = |row: &resodrive::sim::reproduce::SensitivityRow| {
         row.advantage.unwrap_or(CAP).clamp(FLOOR, CAP)
     };
-    let top = r.sensitivity.iter().map(value).fold(20.0, Real::max) * 2.0;
+    // Headroom of a decade and a half above the tallest bar keeps the legend off the bars.
+    let top = r.sensitivity.iter().map(value).fold(20.0, Real::max) * 30.0;
     let bottom = r.sensitivity.iter().map(value).fold(1.0, Real::min) / 2.0;
     let n = labels.len() as Real;
     let mut chart = ChartBuilder::on(root)
@@ -607,6 +639,16 @@ where
             .label(format!("{} mm/s", num(v)))
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], c.filled()));
     }
+    // A thin rule between parameters (μs, mass, friction law, ...) groups their points.
+    let groups: Vec<Real> = (1..labels.len())
+        .filter(|&i| labels[i].0 != labels[i - 1].0)
+        .map(|i| i as Real)
+        .collect();
+    chart.draw_series(
+        groups
+            .into_iter()
+            .map(|x| PathElement::new(vec![(x, bottom), (x, top)], BLACK.mix(0.25))),
+    )?;
     chart
         .draw_series(std::iter::once(PathElement::new(
             vec![(0.0, 10.0), (n, 10.0)],
@@ -616,6 +658,7 @@ where
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .label_font((FAMILY, 14))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
