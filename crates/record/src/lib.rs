@@ -6,6 +6,8 @@
 //! - [`WavSink`]: the vibrator noise signal as a 48 kHz 16-bit WAV ([`WavSpool`] and
 //!   [`write_wav_from_spool`]: the same bytes, streamed through a file).
 //! - [`recover_mcap`]: a valid MCAP of every complete chunk of a killed run's file.
+//! - [`LiveSink`]: the MCAP's servo and `/tf` messages, decimated, served live over the
+//!   Foxglove WebSocket protocol.
 //!
 //! All implement [`resodrive_core::TraceSink`]. Combine them with the tuple and `Option`
 //! impls of `TraceSink` (in `resodrive-core`): `(Option<McapSink<_>>, Option<CsvSink<_>>,
@@ -18,6 +20,7 @@ mod background;
 mod chain;
 mod csv;
 mod error;
+mod live;
 mod mcap_sink;
 mod messages;
 mod recover;
@@ -28,6 +31,7 @@ pub use background::{BackgroundSink, DEFAULT_BATCH_CYCLES};
 pub use chain::{AxisLink, FixedLink, JointKind, KinematicChain};
 pub use csv::{CSV_FLUSH_BYTES, CsvConfig, CsvSink};
 pub use error::{RecordError, RecordResult};
+pub use live::{LiveConfig, LiveSink};
 pub use mcap_sink::{
     FLUSH_EVERY_CYCLES, METADATA_NAME, METRICS_TOPIC, McapConfig, McapSink, RunInfo, TF_TOPIC,
     servo_topic, substep_topic,

@@ -1,7 +1,9 @@
 //! Loading a stage file: read, parse, override, deserialize, validate, each failure located.
 
+use crate::compose::{Sources, resolve};
+use crate::de::{ValueDe, plain_message};
 use crate::error::InputError;
-use crate::locate::{Format, Locator, Seg, split_path};
+use crate::locate::{Format, Locator, Seg, split_path, toml_key_at};
 use crate::overrides::{Override, apply_override};
 use crate::schema::StageConfig;
 use resodrive_core::ParamError;
@@ -19,17 +21,60 @@ pub struct LoadedStage {
     pub file: String,
     /// The overrides applied, as given (`x.friction.type=stribeck`).
     pub overrides: Vec<String>,
+    /// The files tables were taken from by reference (`from = "FILE#PATH"`), as named in
+    /// messages; empty for a self-contained file.
+    pub referenced: Vec<String>,
+    /// The stage with every reference resolved, as TOML (before the overrides): what a
+    /// record needs to rebuild it without the referenced files. Equal in meaning to
+    /// `source` when `referenced` is empty.
+    pub composed: String,
+}
+
+impl LoadedStage {
+    /// The text to record: the file as written when it is self-contained, else the
+    /// composed stage with a comment naming the files it was built from.
+    pub fn self_contained_source(&self) -> String {
+        if self.referenced.is_empty() {
+            self.source.clone()
+        } else {
+            format!(
+                "# {} with its references resolved (from {})\n{}",
+                self.file,
+                self.referenced.join(", "),
+                self.composed
+            )
+        }
+    }
 }
 
 /// Reads, overrides, deserializes and validates a stage file.
 pub fn load_stage(path: &Path, overrides: &[String]) -> Result<LoadedStage, InputError> {
     let file = path.display().to_string();
-    let source = std::fs::read_to_string(path)
-        .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
+    let bytes =
+        std::fs::read(path).map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
+    let source = text_of(bytes, &file)?;
     parse_stage(&source, &file, overrides)
 }
 
-/// Parses a stage from text; `file` names it in messages. JSON if it starts with `{`.
+/// The bytes of a file as text; invalid UTF-8 is refused at its byte offset (and the
+/// line:column and key it falls in).
+pub fn text_of(bytes: Vec<u8>, file: &str) -> Result<String, InputError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let n = e.utf8_error().valid_up_to();
+        let valid = std::str::from_utf8(&e.as_bytes()[..n]).unwrap_or_default();
+        let (line, column) = Locator::new(valid, file, Format::Json).line_col(n);
+        let key = match Format::sniff(valid) {
+            Format::Toml => toml_key_at(valid, n),
+            Format::Json => String::new(),
+        };
+        InputError::new(file, format!("invalid UTF-8 at byte {n}"))
+            .at(line, column)
+            .key(key)
+    })
+}
+
+/// Parses a stage from text; `file` names it in messages and is the path references
+/// (`from = "FILE#PATH"`) are resolved against. JSON if it starts with `{`.
 pub fn parse_stage(
     source: &str,
     file: &str,
@@ -43,21 +88,25 @@ pub fn parse_stage(
         })?,
         Format::Toml => toml::from_str(source).map_err(|e| locator.toml_error(&e))?,
     };
+    let sources = resolve(&mut tree, Path::new(file), locator)?;
+    let composed = toml::to_string(&tree).unwrap_or_default();
     let mut set_keys = Vec::new();
     for o in overrides {
         set_keys.push(
             apply_override(&mut tree, o).map_err(|m| InputError::new(format!("--set {o}"), m))?,
         );
     }
-    let config: StageConfig = deserialize_tracked(tree, &locator, &set_keys)?;
+    let config: StageConfig = deserialize_tracked(tree, &sources, &set_keys)?;
     config
         .validate()
-        .map_err(|e| param_error(&locator, &e, &set_keys))?;
+        .map_err(|e| param_error(&sources, &e, &set_keys))?;
     Ok(LoadedStage {
         config,
         source: source.to_string(),
         file: file.to_string(),
         overrides: overrides.to_vec(),
+        referenced: sources.referenced_files(),
+        composed,
     })
 }
 
@@ -68,24 +117,32 @@ pub fn check_stage(path: &Path) -> Result<StageConfig, InputError> {
 
 /// The error about key `path`: located in the file, or naming the `--set` that put the value
 /// there.
-fn located(locator: &Locator, path: &str, message: &str, set_keys: &[Override]) -> InputError {
+fn located(locator: &Sources, path: &str, message: &str, set_keys: &[Override]) -> InputError {
     let e = locator.error(path, message);
-    match set_keys
-        .iter()
-        .find(|o| !path.is_empty() && (path.starts_with(o.key.as_str()) || o.key.starts_with(path)))
-    {
+    // The override set this key, a table around it, or a key of this table.
+    let covers = |outer: &str, inner: &str| {
+        inner
+            .strip_prefix(outer)
+            .is_some_and(|rest| rest.is_empty() || rest.starts_with(['.', '[']))
+    };
+    match set_keys.iter().find(|o| {
+        !path.is_empty()
+            && (covers(&o.key, path)
+                || o.key
+                    .rsplit_once('.')
+                    .is_some_and(|(table, _)| table == path))
+    }) {
         Some(o) => InputError {
             file: format!("--set {}", o.given),
             line: None,
             column: None,
-            key: path.to_string(),
             ..e
         },
         None => e,
     }
 }
 
-fn param_error(locator: &Locator, e: &ParamError, set_keys: &[Override]) -> InputError {
+fn param_error(locator: &Sources, e: &ParamError, set_keys: &[Override]) -> InputError {
     // The carrier check runs per axis (the carrier is the axis drive's), but `substeps`
     // is a stage-level key: point at it, and say which drive needs it.
     if let Some((axis, "substeps")) = e.key.split_once('.') {
@@ -100,20 +157,20 @@ fn param_error(locator: &Locator, e: &ParamError, set_keys: &[Override]) -> Inpu
 /// standard error), so `--set x.friction.type=coulomb` works on a LuGre table.
 fn deserialize_tracked(
     mut tree: toml::Table,
-    locator: &Locator,
+    locator: &Sources,
     set_keys: &[Override],
 ) -> Result<StageConfig, InputError> {
     loop {
         let value = toml::Value::Table(tree.clone());
         let mut track = serde_path_to_error::Track::new();
-        let de = serde_path_to_error::Deserializer::new(value, &mut track);
+        let de = serde_path_to_error::Deserializer::new(ValueDe(&value), &mut track);
         match StageConfig::deserialize(de) {
             Ok(c) => return Ok(c),
             Err(e) => {
                 let path = track.path().to_string();
                 let path = if path == "." { String::new() } else { path };
-                let unknown = e
-                    .message()
+                let message = plain_message(&e.to_string());
+                let unknown = message
                     .strip_prefix("unknown field `")
                     .and_then(|r| r.split('`').next());
                 let shed = unknown.and_then(|field| {
@@ -129,7 +186,7 @@ fn deserialize_tracked(
                     Some((table, field)) if remove_key(&mut tree, &table, &field) => {
                         eprintln!("note: dropped {table}.{field}: not a key of the new type");
                     }
-                    _ => return Err(located(locator, &path, e.message(), set_keys)),
+                    _ => return Err(located(locator, &path, &message, set_keys)),
                 }
             }
         }

@@ -221,10 +221,7 @@ impl StageConfig {
 
     /// Checks the whole stage; the error's key is a full path (`axis[1].friction.mu_static`).
     pub fn validate(&self) -> Result<(), ParamError> {
-        ParamError::positive("servo_rate_hz", self.servo_rate_hz)?;
-        if self.substeps == 0 {
-            return Err(ParamError::new("substeps", "must be ≥ 1"));
-        }
+        self.clock().validate()?;
         ParamError::non_negative("gravity_m_s2", self.gravity_m_s2)?;
         if self.axes.is_empty() {
             return Err(ParamError::new(
@@ -447,6 +444,12 @@ impl AxisConfig {
         ParamError::non_negative("guide_preload_n", self.guide_preload_n)?;
         self.motor.validate(clock).map_err(|e| e.within("motor"))?;
         self.drive.validate(clock).map_err(|e| e.within("drive"))?;
+        let shape = self.drive.shape();
+        if let Some(e) =
+            resodrive_motor::shape_mismatch(&*self.motor, &shape, self.drive.typetag_name())
+        {
+            return Err(e);
+        }
         let carrier = self.drive.max_frequency_hz(clock);
         let needed = clock.min_substeps_for(carrier);
         if clock.substeps < needed {

@@ -40,8 +40,8 @@
 //! force onto the slider, the slider makes a microscopic movement", Sec. III-A); breakaway
 //! at `F_acx = 2F_pμs/(1+μs)` (eqs. 2, 4). `normal_load = "signed"`: `F_acx = s·w_x`,
 //! `N = max(0, 2F_p − w_y)`: the tip also pulls back while it presses (a ratchet: forward
-//! breakaway `2F_pμs/(1+μs)`, backward `2F_pμs/(1−μs)`). The presets use `rectified`,
-//! the reading under which the paper's eqs. 2–7 are derived.
+//! breakaway `2F_pμs/(1+μs)`, backward `2F_pμs/(1−μs)`). `rectified` is the reading under
+//! which the paper's eqs. 2–7 are derived; each preset says which reading it uses and why.
 //!
 //! # Tip-contact sign convention
 //!
@@ -51,6 +51,7 @@
 //! moves forward. ψ > 0 reverses the thrust; ψ = 0 (a straight oblique line) gives none.
 
 mod lumped;
+mod reference;
 mod tip;
 
 use crate::contact::{NormalContact, TipBody};
@@ -59,7 +60,7 @@ use crate::rocking::{RockingCycle, RockingState, RockingZoh};
 use crate::texture::Texture;
 use crate::{Contacts, CycleInput, CycleOutput, Figure, MotorModel, SubstepProbe};
 use lumped::LumpedGrid;
-use resodrive_core::{AxisState, Electrode, ParamError, Real, ServoClock, Waveform};
+use resodrive_core::{AxisState, Electrode, ParamError, Real, ServoClock, WaveShape, Waveform};
 use resodrive_friction::{Coulomb, FrictionLaw, LuGre, Stribeck};
 use std::any::Any;
 use std::f64::consts::TAU;
@@ -522,6 +523,13 @@ impl MotorModel for ResonantPlate {
             }
         }
         self.integrate_cycle_with(input, waveform, state, drive, guide, probe)
+    }
+
+    /// Sine tones only: each tone drives a resonant mode of the plate (MODEL.md §2), whose
+    /// response is the sine at the tone's frequency; the shape of another waveform would be
+    /// ignored, not read.
+    fn accepts(&self, shape: &WaveShape) -> bool {
+        *shape == WaveShape::Sine
     }
 
     fn max_amplitude_n(&self) -> Real {
