@@ -302,7 +302,7 @@ struct SlowConstants {
 
 #[typetag::serde(name = "lugre")]
 impl FrictionLaw for LuGre {
-    // Always inlined into a monomorphized substep loop (issue 7): the constant divisions
+    // Always inlined into a monomorphized substep loop (docs/performance.md): the constant divisions
     // (1/σ0, σ1/h, 1/v_s) then leave the loop.
     #[inline(always)]
     fn step(&mut self, input: &ContactInput) -> ContactOutput {
@@ -326,7 +326,7 @@ impl FrictionLaw for LuGre {
         let speed = v.abs();
         let w = v * v;
         // Slow sliding, the servo step's usual case (|v| ≪ v_s and σ0|v|h/g ≪ 1): a short
-        // velocity → force chain without a division (issue 7, `slow_step`).
+        // velocity → force chain without a division (`slow_step`).
         let slow = self.slow_constants(h);
         if w < slow.w_mid {
             let rate = slow.rate_per_n / n; // σ0 h/F_s [s/m]: waits for the load, not for v
