@@ -16,8 +16,11 @@ use std::sync::atomic::AtomicBool;
 /// after 10 ms.
 const ACCELERATION_M_S2: Real = 0.1;
 
-/// Time excluded from the statistics after the acceleration phase [s] (the CLI's 20 ms).
-const SETTLE_AFTER_ACCELERATION_S: Real = 0.02;
+/// Time excluded from the statistics after the acceleration phase [s]: the start-up of the
+/// preset's fitted (soft) loop, which catches up the lag of the ramp within ≈ 0.2 s (the
+/// reproduction's steady state starts at 0.25 s, docs/reproduction.md). Within it the mean
+/// velocity runs well over the command while the lag is made up.
+const SETTLE_AFTER_ACCELERATION_S: Real = 0.25;
 
 /// Runs a ramp at `velocity_mm_s` for `duration_s` with drive `drive` and returns the axis
 /// summary (mean velocity is the least-squares slope of the true position after settling).
@@ -92,39 +95,39 @@ fn assert_reaches(drive: &str, velocity_mm_s: Real, duration_s: Real) {
 
 #[test]
 fn single_source_ramp_0_01_mm_s() {
-    assert_reaches("single_source", 0.01, 1.0);
+    assert_reaches("single_source", 0.01, 1.25);
 }
 
 #[test]
 fn single_source_ramp_0_1_mm_s() {
-    assert_reaches("single_source", 0.1, 0.5);
+    assert_reaches("single_source", 0.1, 0.75);
 }
 
 #[test]
 fn single_source_ramp_1_mm_s() {
-    assert_reaches("single_source", 1.0, 0.3);
+    assert_reaches("single_source", 1.0, 0.55);
 }
 
 #[test]
 fn dsdf_ramp_0_01_mm_s() {
-    assert_reaches("dsdf", 0.01, 1.0);
+    assert_reaches("dsdf", 0.01, 1.25);
 }
 
 #[test]
 fn dsdf_ramp_0_1_mm_s() {
-    assert_reaches("dsdf", 0.1, 0.5);
+    assert_reaches("dsdf", 0.1, 0.75);
 }
 
 #[test]
 fn dsdf_ramp_1_mm_s() {
-    assert_reaches("dsdf", 1.0, 0.3);
+    assert_reaches("dsdf", 1.0, 0.55);
 }
 
 /// The ramp goes backwards too: the reverse electrode drives the slider at −0.1 mm/s.
 #[test]
 fn reverse_ramps_reach_their_velocity() {
     for drive in ["single_source", "dsdf"] {
-        let summary = ramp(drive, -0.1, 0.3);
+        let summary = ramp(drive, -0.1, 0.55);
         let relative = (summary.mean_velocity_mm_s + 0.1) / 0.1;
         assert!(
             relative.abs() <= 0.05,
@@ -142,7 +145,7 @@ fn reverse_ramps_reach_their_velocity() {
 fn ramps_hold_their_velocity_in_every_window() {
     let mut failures = Vec::new();
     for drive in ["single_source", "dsdf"] {
-        for (velocity_mm_s, duration_s) in [(0.01, 1.0), (0.1, 0.5), (1.0, 0.3)] {
+        for (velocity_mm_s, duration_s) in [(0.01, 1.25), (0.1, 0.75), (1.0, 0.55)] {
             let (_, windows) = ramp_run(drive, velocity_mm_s, duration_s);
             for (w, v) in windows.iter().enumerate() {
                 if ((v - velocity_mm_s) / velocity_mm_s).abs() > 0.05 {

@@ -44,10 +44,16 @@ fn number(v: &Value, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("`{key}` is not a number in {v}"))
 }
 
-/// The JSON without the wall-clock fields (the only ones a rerun may change).
+/// The JSON without the wall-clock fields and the process's peak memory (the only ones a
+/// rerun may change: they measure the host, not the simulation).
 fn without_wall_clock(mut v: Value) -> Value {
     let object = v.as_object_mut().expect("an object");
-    for key in ["wall_s", "servo_steps_per_s", "realtime_factor"] {
+    for key in [
+        "wall_s",
+        "servo_steps_per_s",
+        "realtime_factor",
+        "peak_rss_mb",
+    ] {
         assert!(object.remove(key).is_some(), "`{key}` missing");
     }
     v

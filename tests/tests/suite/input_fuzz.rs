@@ -254,24 +254,27 @@ fn names_file_line_column(stderr: &str, file: &str) -> bool {
     })
 }
 
-/// Whether standard error carries a key path after the location: `file:L:C: key.path…: …`.
+/// Whether standard error carries a key path after a location: `F.toml:L:C: key.path…: …`,
+/// where F is the mutant or, for an error inside a table taken by reference, the file the
+/// table came from (the message then names the mutant after "referenced from").
 fn names_key_path(stderr: &str, file: &str) -> bool {
-    stderr.lines().any(|line| {
-        let Some(at) = line.find(file) else {
-            return false;
-        };
-        // Skip `file:L:C: ` to the key.
-        let rest = &line[at + file.len()..];
-        let after: Vec<&str> = rest.splitn(4, ':').collect();
-        after.len() == 4 && {
-            let key = after[3].trim_start().split(':').next().unwrap_or("");
-            !key.is_empty()
-                && !key.contains(' ')
-                && key
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || "_.[]-\"".contains(c))
-        }
-    })
+    stderr.contains(file)
+        && stderr.lines().any(|line| {
+            let Some(at) = line.find(".toml:") else {
+                return false;
+            };
+            // Skip `F.toml:L:C: ` to the key.
+            let rest = &line[at + ".toml".len()..];
+            let after: Vec<&str> = rest.splitn(4, ':').collect();
+            after.len() == 4 && {
+                let key = after[3].trim_start().split(':').next().unwrap_or("");
+                !key.is_empty()
+                    && !key.contains(' ')
+                    && key
+                        .chars()
+                        .all(|c| c.is_ascii_alphanumeric() || "_.[]-\"".contains(c))
+            }
+        })
 }
 
 /// Figures of `run --json` that are `null` by design when absent (no spectral peak, no

@@ -24,7 +24,7 @@ fn every_plugin_stage() -> LoadedStage {
 }
 
 /// The names the stage loader accepts for the plugin table `table` of an axis: an
-/// unregistered `type` makes it list the registered ones ("expected one of `a`, `b`"), less
+/// unregistered `type` makes it list the registered ones ("(allowed: `a`, `b`)"), less
 /// the ones this test binary registers itself (`common::TEST_PLUGINS`).
 fn loader_names(table: &str) -> BTreeSet<String> {
     resodrive::link_plugins();
@@ -35,7 +35,7 @@ fn loader_names(table: &str) -> BTreeSet<String> {
     };
     assert!(message.contains("no_such_plugin"), "{message}");
     let (_, list) = message
-        .split_once("expected")
+        .split_once("allowed:")
         .unwrap_or_else(|| panic!("no list of allowed types: {message}"));
     list.split('`')
         .skip(1)

@@ -372,7 +372,7 @@ fn force_replaces_regular_files_only() {
         ("--csv", "/dev/null", "character device"),
         ("--mcap", "fifo", "is a FIFO"),
         ("--wav", "to-dir", "is a directory"),
-        ("--csv", "to-null", "(through a symlink)"),
+        ("--csv", "to-null", "a symlink to a character device"),
     ] {
         let out = resodrive_in(
             &dir,
