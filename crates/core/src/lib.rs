@@ -7,6 +7,7 @@
 
 mod clock;
 mod error;
+pub mod input;
 mod trace;
 mod waveform;
 

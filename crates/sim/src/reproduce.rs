@@ -240,8 +240,11 @@ pub fn plan(options: &Options) -> Result<Plan, Error> {
         )));
     }
     let file = options.stage_path.display().to_string();
-    let bytes = std::fs::read(&options.stage_path)
-        .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
+    let bytes = resodrive_core::input::read_limited(
+        &options.stage_path,
+        resodrive_core::input::MAX_INPUT_BYTES,
+    )
+    .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
     let source = text_of(bytes, &file)?;
     let base = parse_stage(&source, &file, &options.sets)?;
     let axis = base

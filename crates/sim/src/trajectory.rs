@@ -385,10 +385,12 @@ impl Trajectory {
     pub fn from_csv_file(path: impl AsRef<std::path::Path>) -> Result<Trajectory, Error> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: name.clone(),
-            source,
-        })?;
+        let text =
+            resodrive_core::input::read_text_limited(path, resodrive_core::input::MAX_TABLE_BYTES)
+                .map_err(|source| Error::Io {
+                    path: name.clone(),
+                    source,
+                })?;
         Self::from_csv_str(&text, &name)
     }
 }

@@ -198,8 +198,9 @@ fn resolve_table(
             .join(file_part)
     };
     let shown_file = target_path.display().to_string();
-    let bytes = std::fs::read(&target_path)
-        .map_err(|e| at_from(format!("cannot read {shown_file}: {e}")))?;
+    let bytes =
+        resodrive_core::input::read_limited(&target_path, resodrive_core::input::MAX_INPUT_BYTES)
+            .map_err(|e| at_from(format!("cannot read {shown_file}: {e}")))?;
     let canonical = target_path
         .canonicalize()
         .unwrap_or_else(|_| target_path.clone());

@@ -50,8 +50,8 @@ impl LoadedStage {
 /// Reads, overrides, deserializes and validates a stage file.
 pub fn load_stage(path: &Path, overrides: &[String]) -> Result<LoadedStage, InputError> {
     let file = path.display().to_string();
-    let bytes =
-        std::fs::read(path).map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
+    let bytes = resodrive_core::input::read_limited(path, resodrive_core::input::MAX_INPUT_BYTES)
+        .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
     let source = text_of(bytes, &file)?;
     parse_stage(&source, &file, overrides)
 }

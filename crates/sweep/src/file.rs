@@ -213,8 +213,9 @@ impl SweepFile {
     /// Reads and checks `path`.
     pub fn load(path: &Path) -> Result<Self, Error> {
         let file = path.display().to_string();
-        let source = std::fs::read_to_string(path)
-            .map_err(|e| Error::Input(format!("{file}: cannot read: {e}")))?;
+        let source =
+            resodrive_core::input::read_text_limited(path, resodrive_core::input::MAX_INPUT_BYTES)
+                .map_err(|e| Error::Input(format!("{file}: cannot read: {e}")))?;
         let dir = path.parent().unwrap_or(Path::new(""));
         Self::parse(&source, &file, dir)
     }
@@ -277,7 +278,11 @@ impl SweepFile {
             }
         };
         sweep.stage_path = dir.join(&stage);
-        sweep.stage_source = std::fs::read_to_string(&sweep.stage_path).map_err(|e| {
+        sweep.stage_source = resodrive_core::input::read_text_limited(
+            &sweep.stage_path,
+            resodrive_core::input::MAX_INPUT_BYTES,
+        )
+        .map_err(|e| {
             sweep.error(
                 &at(&["stage"]),
                 format!("cannot read {}: {e}", sweep.stage_path.display()),

@@ -92,3 +92,18 @@ fn a_duration_beyond_the_cycle_limit_is_bad_input() {
         );
     }
 }
+
+/// An endless device named as a stage file, or as the file a table is taken from, is
+/// refused at the input limit instead of filling memory.
+#[test]
+fn an_endless_input_file_is_refused_at_the_limit() {
+    refused(Path::new("/dev/zero"), &["/dev/zero", "16 MiB"]);
+    let dir = std::env::temp_dir().join(format!("resodrive-bounds-{}-endless", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let stage = dir.join("stage.toml");
+    std::fs::write(&stage, "[[axis]]\nfrom = \"/dev/zero#x\"\n").unwrap();
+    refused(
+        &stage,
+        &["stage.toml:2:1", "axis[0].from", "/dev/zero", "16 MiB"],
+    );
+}

@@ -116,7 +116,7 @@ pub enum Mode {
 /// Runs the friction laboratory.
 pub fn run(args: Args) -> Result<(), Error> {
     let law_file = args.law.display().to_string();
-    let text = read_input(&args.law)?;
+    let text = read_input(&args.law, resodrive::core::input::MAX_INPUT_BYTES)?;
     let mut law = law_from_toml(&text, &law_file)?;
     let law_type = law_type(&*law);
     let started = std::time::Instant::now();
@@ -236,16 +236,17 @@ fn law_type(law: &dyn FrictionLaw) -> String {
         .unwrap_or_default()
 }
 
-fn read_input(path: &Path) -> Result<String, Error> {
+/// A file's text, at most `limit` bytes of it.
+fn read_input(path: &Path, limit: u64) -> Result<String, Error> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path)
+    let bytes = resodrive::core::input::read_limited(path, limit)
         .map_err(|e| resodrive::stage::InputError::new(&file, format!("cannot read: {e}")))?;
     Ok(resodrive::stage::text_of(bytes, &file)?)
 }
 
 fn read_trace(path: &Path, column: &str) -> Result<Vec<TracePoint>, Error> {
     Ok(trace_from_csv(
-        &read_input(path)?,
+        &read_input(path, resodrive::core::input::MAX_TABLE_BYTES)?,
         &path.display().to_string(),
         column,
     )?)
