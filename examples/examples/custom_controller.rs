@@ -23,7 +23,7 @@ use std::sync::atomic::AtomicBool;
 /// ```toml
 /// controller = { type = "pi_feedforward", kp_per_m = 1e6, ki_per_m_s = 3e8, kff_s_per_m = 300.0 }
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PiFeedforward {
     /// Proportional gain K_p [effort per m]; typical 1e5–1e6 /m (1e6: 100 nm → 10 %).
@@ -38,6 +38,9 @@ pub struct PiFeedforward {
     #[serde(skip)]
     integral_m_s: Real,
 }
+
+// Its keys in `resodrive schema` and `resodrive plugins --keys pi_feedforward`.
+resodrive::core::register_plugin_schema!("controller", "pi_feedforward", PiFeedforward);
 
 #[typetag::serde(name = "pi_feedforward")]
 impl Controller for PiFeedforward {

@@ -30,7 +30,7 @@ use std::sync::atomic::AtomicBool;
 /// ```toml
 /// drive = { type = "burst", f1_hz = 156000.0, burst_effort = 0.35 }
 /// ```
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Burst {
     /// Drive frequency f1 [Hz]: the motor's main (oblique) resonance, 155e3–160e3 Hz.
@@ -47,6 +47,9 @@ pub struct Burst {
 fn default_burst_effort() -> Real {
     0.35
 }
+
+// Its keys in `resodrive schema` and `resodrive plugins --keys burst`.
+resodrive::core::register_plugin_schema!("drive", "burst", Burst);
 
 #[typetag::serde(name = "burst")]
 impl DriveScheme for Burst {

@@ -26,7 +26,7 @@ use std::sync::atomic::AtomicBool;
 /// ```toml
 /// friction = { type = "tanh_coulomb", mu_dynamic = 0.2, slip_velocity_m_s = 1e-5 }
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TanhCoulomb {
     /// Sliding friction coefficient μd (F_c = μd N), typical 0.1–0.4.
@@ -37,6 +37,9 @@ pub struct TanhCoulomb {
     #[serde(default)]
     pub sigma2_n_s_per_m: Real,
 }
+
+// Its keys in `resodrive schema` and `resodrive plugins --keys tanh_coulomb`.
+resodrive::core::register_plugin_schema!("friction", "tanh_coulomb", TanhCoulomb);
 
 #[typetag::serde(name = "tanh_coulomb")]
 impl FrictionLaw for TanhCoulomb {

@@ -30,7 +30,7 @@ use std::sync::atomic::AtomicBool;
 /// ```toml
 /// motor = { type = "voice_coil", max_force_n = 5.0, time_constant_s = 5e-5 }
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VoiceCoil {
     /// Force at full command [N] (a small linear voice coil: 2–20 N peak).
@@ -42,6 +42,9 @@ pub struct VoiceCoil {
     #[serde(skip)]
     force_n: Real,
 }
+
+// Its keys in `resodrive schema` and `resodrive plugins --keys voice_coil`.
+resodrive::core::register_plugin_schema!("motor", "voice_coil", VoiceCoil);
 
 #[typetag::serde(name = "voice_coil")]
 impl MotorModel for VoiceCoil {

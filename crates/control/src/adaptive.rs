@@ -30,7 +30,9 @@ use crate::pid::{
 };
 
 /// One point of a gain-schedule table.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(deny_unknown_fields)]
 pub struct GainPoint {
     /// Commanded speed |v_cmd| [m/s], ≥ 0; strictly increasing along the table.
@@ -49,7 +51,7 @@ pub struct GainPoint {
 /// # or with a table instead of the 1/(1 + v/v_ref) law:
 /// # schedule = [{ speed_m_s = 0.0, scale = 1.0 }, { speed_m_s = 1e-3, scale = 0.1 }]
 /// ```
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AdaptivePid {
     /// Proportional gain at rest K_p,0 [effort per m]; typical 1e4–1e6 /m.
@@ -200,6 +202,8 @@ fn interpolate(table: &[GainPoint], speed: Real) -> Real {
     }
     table[table.len() - 1].scale
 }
+
+resodrive_core::register_plugin_schema!("controller", "adaptive_pid", AdaptivePid);
 
 #[typetag::serde(name = "adaptive_pid")]
 impl Controller for AdaptivePid {

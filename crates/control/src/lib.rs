@@ -27,6 +27,9 @@ pub trait Controller: std::fmt::Debug + Send + Sync {
     fn clone_box(&self) -> Box<dyn Controller>;
 }
 
+// A `controller` table in the stage schema: one of the registered plugins, by `type`.
+resodrive_core::plugin_family_json_schema!(Controller, "controller");
+
 impl Clone for Box<dyn Controller> {
     fn clone(&self) -> Self {
         self.clone_box()

@@ -238,7 +238,7 @@ impl PidState {
 /// ```toml
 /// controller = { type = "pid", kp_per_m = 2e5, ki_per_m_s = 2e8, kd_s_per_m = 20.0, kff_s_per_m = 300.0 }
 /// ```
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Pid {
     /// Proportional gain kp [effort per m of following error]; typical 1e4–1e6 /m
@@ -364,6 +364,8 @@ pub(crate) fn validate_shaping(
     }
     shaping.validate()
 }
+
+resodrive_core::register_plugin_schema!("controller", "pid", Pid);
 
 #[typetag::serde(name = "pid")]
 impl Controller for Pid {

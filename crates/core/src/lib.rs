@@ -8,6 +8,7 @@
 mod clock;
 mod error;
 pub mod input;
+pub mod schema;
 mod trace;
 mod waveform;
 

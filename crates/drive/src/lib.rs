@@ -53,6 +53,9 @@ pub trait DriveScheme: std::fmt::Debug + Send + Sync {
     fn clone_box(&self) -> Box<dyn DriveScheme>;
 }
 
+// A `drive` table in the stage schema: one of the registered plugins, by `type`.
+resodrive_core::plugin_family_json_schema!(DriveScheme, "drive");
+
 impl Clone for Box<dyn DriveScheme> {
     fn clone(&self) -> Self {
         self.clone_box()

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 /// mu_dynamic = 0.2         # μd, sliding F_c = μd N (typical 0.1–0.4, ≤ μs)
 /// sigma2_n_s_per_m = 0.0   # viscous σ2 [N s/m] (default 0)
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Coulomb {
     /// Static friction coefficient μs (breakaway `F_s = μs N`), typical 0.1–0.5.
@@ -48,6 +48,8 @@ impl Coulomb {
         }
     }
 }
+
+resodrive_core::register_plugin_schema!("friction", "coulomb", Coulomb);
 
 #[typetag::serde(name = "coulomb")]
 impl FrictionLaw for Coulomb {

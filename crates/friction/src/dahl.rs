@@ -36,7 +36,7 @@ use serde::{Deserialize, Serialize};
 /// dahl_exponent = 1.0        # α (default 1; typical 0.5–2)
 /// sigma2_n_s_per_m = 0.0     # viscous σ2 [N s/m] (default 0)
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Dahl {
     /// Dynamic friction coefficient μd (`F_c = μd N`, the level the force approaches); typical 0.1–0.5.
@@ -80,6 +80,8 @@ impl Dahl {
         }
     }
 }
+
+resodrive_core::register_plugin_schema!("friction", "dahl", Dahl);
 
 #[typetag::serde(name = "dahl")]
 impl FrictionLaw for Dahl {

@@ -48,7 +48,7 @@ pub const MAX_GMS_ELEMENTS: usize = 64;
 /// attraction_velocity_m_s = 1e-3                  # C [m/s] (typical 1e-4–1e-1)
 /// sigma2_n_s_per_m = 0.4
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(from = "GmsParams", into = "GmsParams")]
 pub struct Gms {
     params: GmsParams,
@@ -57,7 +57,7 @@ pub struct Gms {
 }
 
 /// The keys of a [`Gms`] law (what the stage file holds).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GmsParams {
     /// Static friction coefficient μs (`F_s = μs N`).
@@ -124,6 +124,8 @@ impl Gms {
                 * stribeck_decay(speed_m_s, p.stribeck_velocity_m_s, p.stribeck_exponent)
     }
 }
+
+resodrive_core::register_plugin_schema!("friction", "gms", Gms);
 
 #[typetag::serde(name = "gms")]
 impl FrictionLaw for Gms {

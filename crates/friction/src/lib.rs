@@ -117,6 +117,9 @@ pub trait FrictionLaw: std::fmt::Debug + Send + Sync + std::any::Any {
     }
 }
 
+// A `friction` table in the stage schema: one of the registered plugins, by `type`.
+resodrive_core::plugin_family_json_schema!(FrictionLaw, "friction");
+
 impl Clone for Box<dyn FrictionLaw> {
     fn clone(&self) -> Self {
         self.clone_box()

@@ -38,7 +38,7 @@ use serde::{Deserialize, Serialize};
 /// otherwise two (the Stribeck `exp`, skipped where it underflows, and one `exp_m1`); none
 /// at `v = 0`. Table I of Canudas de Wit 1995 is in
 /// `stages/friction/lugre-canudas.toml`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LuGre {
     /// Static friction coefficient μs (`F_s = μs N`); typical 0.1–0.5.
@@ -299,6 +299,8 @@ struct SlowConstants {
     /// `σ0 h/μs` [N s/m]: `σ0 h/F_s = rate_per_n/N` [s/m] at load `N`.
     rate_per_n: Real,
 }
+
+resodrive_core::register_plugin_schema!("friction", "lugre", LuGre);
 
 #[typetag::serde(name = "lugre")]
 impl FrictionLaw for LuGre {

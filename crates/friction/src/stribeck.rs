@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 /// stribeck_exponent = 2.0      # δ (default 2)
 /// sigma2_n_s_per_m = 0.4       # σ2 [N s/m] (default 0)
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Stribeck {
     /// Static friction coefficient μs (`F_s = μs N`), typical 0.1–0.5.
@@ -78,6 +78,8 @@ impl Stribeck {
                 )
     }
 }
+
+resodrive_core::register_plugin_schema!("friction", "stribeck", Stribeck);
 
 #[typetag::serde(name = "stribeck")]
 impl FrictionLaw for Stribeck {

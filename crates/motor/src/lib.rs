@@ -141,6 +141,9 @@ pub trait MotorModel: std::fmt::Debug + Send + Sync {
     fn clone_box(&self) -> Box<dyn MotorModel>;
 }
 
+// A `motor` table in the stage schema: one of the registered plugins, by `type`.
+resodrive_core::plugin_family_json_schema!(MotorModel, "motor");
+
 impl Clone for Box<dyn MotorModel> {
     fn clone(&self) -> Self {
         self.clone_box()

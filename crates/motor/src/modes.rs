@@ -132,7 +132,16 @@ impl Cx {
 }
 
 /// Resonance of one vibrator mode.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(deny_unknown_fields)]
 pub struct ModeResonance {
     /// Resonance frequency f_r [Hz]. Absent: the mode is tuned to whatever tone drives it
@@ -168,7 +177,16 @@ impl ModeResonance {
 }
 
 /// The two vibrator modes a PILine drive excites (`modes = { oblique = {…}, tangential = {…} }`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(deny_unknown_fields)]
 pub struct Modes {
     /// The oblique main mode near f1 (every tone with a normal component, `cy ≠ 0`).

@@ -4,7 +4,7 @@ use resodrive_core::{ParamError, Real, Validate};
 use serde::{Deserialize, Serialize};
 
 /// Encoder parameters (`encoder = { resolution_m = 1.0e-9 }` in a stage file).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EncoderConfig {
     /// Interpolated resolution [m]: the PIOne encoder of the paper's U-781 has a 500 nm

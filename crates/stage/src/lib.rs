@@ -25,6 +25,7 @@ mod de;
 pub mod encoder;
 pub mod error;
 pub mod friction;
+pub mod json_schema;
 pub mod load;
 pub mod locate;
 pub mod overrides;

@@ -9,7 +9,7 @@ use resodrive_motor::MotorModel;
 use serde::{Deserialize, Serialize};
 
 /// A whole stage: its axes, how they stack, its servo clock.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StageConfig {
     /// Human-readable name (`"U-781 XY microscopy stage"`).
@@ -41,7 +41,7 @@ pub struct StageConfig {
 /// Mounting orientation of the base: the base frame is the world frame (z up, gravity
 /// −z) rotated first by `roll_rad` about x, then by `pitch_rad` about y. Gravity in the
 /// base frame is g_b = Rᵀ (0, 0, −g) with R = R_y(pitch) R_x(roll).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Mounting {
     /// Roll of the base about the world x axis [rad] (0 level; π/2 puts base y vertical).
@@ -54,7 +54,7 @@ pub struct Mounting {
 
 /// A sinusoidal translational acceleration of the base, a(t) = A sin(2πft) in the base
 /// frame (a floor or a machine frame vibrating under the stage).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BaseVibration {
     /// Acceleration amplitude A per base axis [m/s²] (a lab floor: 1e-3–1e-2).
@@ -64,7 +64,9 @@ pub struct BaseVibration {
 }
 
 /// What kind of joint an axis is.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum AxisKind {
     /// A prismatic joint: the carriage translates along `direction`; positions in m.
@@ -92,7 +94,7 @@ fn default_direction() -> [Real; 3] {
 }
 
 /// One axis: its carriage, motor, drive, contacts, controller and encoder.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AxisConfig {
     /// Axis name, unique in the stage (`"x"`); `--set x.drive.type=dsdf` uses it.
@@ -156,7 +158,7 @@ pub struct AxisConfig {
 }
 
 /// A payload on the top carriage.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PayloadConfig {
     /// Payload mass [kg] (a microscope sample holder: 0.1–0.5 kg).

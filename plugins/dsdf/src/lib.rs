@@ -31,7 +31,17 @@ pub const SYNC_RELATIVE_TOLERANCE: Real = 1e-12;
 
 /// How the modulation depth falls between `depth_fade_start_effort` and
 /// `depth_fade_end_effort`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum DepthFade {
     /// Straight line from full depth to 0 (a kink in the thrust curve at both ends).
@@ -57,7 +67,7 @@ pub enum DepthFade {
 /// `|u| ≥ depth_fade_end_effort` (there the drive is single-source), in between falling
 /// along `depth_fade_shape`. The waveform always holds both tones (a2 may be 0), in this
 /// order, so a motor that keeps one resonator per tone index sees a fixed layout.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Dsdf {
     /// Main drive frequency f1 [Hz] (oblique mode), typically 155e3–160e3 Hz.
@@ -145,6 +155,8 @@ impl Dsdf {
         self.modulation_depth * fade
     }
 }
+
+resodrive_core::register_plugin_schema!("drive", "dsdf", Dsdf);
 
 #[typetag::serde(name = "dsdf")]
 impl DriveScheme for Dsdf {

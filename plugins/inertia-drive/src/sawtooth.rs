@@ -31,7 +31,7 @@ use std::f64::consts::{PI, TAU};
 /// drive = { type = "sawtooth", frequency_hz = 2000.0, rise_fraction = 0.9,
 ///           peak_voltage_v = 100.0, rated_voltage_v = 100.0 }
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Sawtooth {
     /// Sawtooth frequency f [Hz] (inertia drives: 0.1–20 kHz, typically 1–5 kHz).
@@ -101,6 +101,8 @@ impl Sawtooth {
         q < per_cycle
     }
 }
+
+resodrive_core::register_plugin_schema!("drive", "sawtooth", Sawtooth);
 
 #[typetag::serde(name = "sawtooth")]
 impl DriveScheme for Sawtooth {

@@ -47,7 +47,7 @@ pub const MIN_SUBSTEPS_PER_ELEMENT_PERIOD: Real = 32.0;
 /// motor = { type = "inertia_stack", stack_stiffness_n_per_m = 5.0e7, free_stroke_m = 1.5e-6,
 ///           element_mass_kg = 1.0e-3, stack_damping_ratio = 0.1, preload_n = 2.0 }
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InertiaStack {
     /// Stack stiffness k [N/m] (PICMA stacks: 20–100 N/µm = 2e7–1e8 N/m).
@@ -288,6 +288,8 @@ impl InertiaStack {
         }
     }
 }
+
+resodrive_core::register_plugin_schema!("motor", "inertia_stack", InertiaStack);
 
 #[typetag::serde(name = "inertia_stack")]
 impl MotorModel for InertiaStack {

@@ -23,7 +23,7 @@ pub fn link() {}
 ///
 /// The waveform always holds exactly one tone (amplitude 0 at u = 0), so a motor that
 /// keeps one resonator per tone index sees a fixed layout.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SingleSource {
     /// Drive frequency f1 [Hz]: the motor's main (oblique) resonance, typically
@@ -43,6 +43,8 @@ impl SingleSource {
         }
     }
 }
+
+resodrive_core::register_plugin_schema!("drive", "single_source", SingleSource);
 
 #[typetag::serde(name = "single_source")]
 impl DriveScheme for SingleSource {

@@ -86,6 +86,7 @@ mod stack_rotary;
 mod stack_single_axis;
 mod stage_compose;
 mod stage_errors;
+mod stage_schema;
 mod sweep_bad_input;
 mod sweep_failures;
 mod sweep_merge_checks;

@@ -67,7 +67,17 @@ use std::f64::consts::TAU;
 use tip::MAX_CONTACT_OMEGA_H;
 
 /// Which reading of eq. 2 the lumped model uses (see the module docs).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum NormalLoad {
     /// `F_acx = s·max(0, w_x)`, `N = max(0, 2F_p − max(0, w_y))` (default, the presets').
@@ -110,7 +120,17 @@ pub enum NormalLoad {
 ///   tones (electrode B's negative), `Y` the normal one, and 0 where no tone moves the tip
 ///   normally (`Y = 0`: no window). For a single tone with `c_x c_y > 0` this is the same
 ///   push as `summed` (`X = ±(c_x/c_y) Y`), within rounding.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum AveragedTangential {
     /// `F̄_acx = s·|p1 + p2|/π` (today's reading; the default).
@@ -122,7 +142,17 @@ pub enum AveragedTangential {
 }
 
 /// Contact model between the vibrator tip and the slider.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactKind {
     /// The paper's lumped force model (eqs. 2 and 6).
@@ -158,7 +188,7 @@ mod table1 {
 ///
 /// Every key has a default (Table I where the paper gives one); see the field docs.
 /// Registered as `type = "resonant_plate"`.
-#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ResonantPlate {
     /// Prestress force F_p of each of the two prestress springs [N] (Table I: 10 N; the tip
@@ -528,6 +558,8 @@ impl ResonantPlate {
         }
     }
 }
+
+resodrive_core::register_plugin_schema!("motor", "resonant_plate", ResonantPlate);
 
 #[typetag::serde(name = "resonant_plate")]
 impl MotorModel for ResonantPlate {

@@ -10,6 +10,7 @@ pub mod records;
 pub mod recover;
 pub mod reproduce;
 pub mod run;
+pub mod schema;
 pub mod serve;
 pub mod sweep;
 
@@ -34,6 +35,8 @@ enum Command {
     Check(check::Args),
     /// The registered plugins (drive schemes, friction laws, controllers, motor models).
     Plugins(plugins::Args),
+    /// The JSON Schema of stage files (for editors), or `--markdown` the key reference.
+    Schema(schema::Args),
     /// Friction laboratory: one law under imposed velocity, force or a spring drag.
     Friction(friction::Args),
     /// The paper's experiments with both drives: report, figures, sound, results.json.
@@ -55,6 +58,7 @@ pub fn dispatch(cli: Cli) -> Result<(), Error> {
         Command::Inspect(args) => inspect::run(args),
         Command::Check(args) => check::run(args),
         Command::Plugins(args) => plugins::run(args),
+        Command::Schema(args) => schema::run(args),
         Command::Friction(args) => friction::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Bench(args) => bench::run(args),

@@ -1,4 +1,5 @@
-//! `resodrive plugins [--json]`: what the typetag registry holds.
+//! `resodrive plugins [--json] [--keys NAME]`: what the plugin registry holds, and one
+//! plugin's keys.
 
 use super::common::print_json;
 use resodrive::core::Error;
@@ -10,6 +11,9 @@ pub struct Args {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Print the keys of one plugin (`lugre`, `dsdf`): type, default, units.
+    #[arg(long, value_name = "NAME")]
+    pub keys: Option<String>,
 }
 
 /// The registered plugins, by trait.
@@ -25,43 +29,83 @@ pub struct Registry {
     pub motor_models: Vec<String>,
 }
 
-/// Reads the registry the stage loader uses: deserializing an unregistered `type` makes
-/// typetag list every registered name.
+/// Reads the plugin registry: every plugin registers its schema beside its typetag name
+/// (`register_plugin_schema!`), and a test holds the two registries equal.
 pub fn registry() -> Registry {
-    use resodrive::{
-        control::Controller, drive::DriveScheme, friction::FrictionLaw, motor::MotorModel,
+    use resodrive::core::schema::plugins_of;
+    let names = |family: &str| -> Vec<String> {
+        plugins_of(family)
+            .iter()
+            .map(|p| p.type_name.to_string())
+            .collect()
     };
-    fn names<T: ?Sized>(probe: fn(&str) -> Result<Box<T>, toml::de::Error>) -> Vec<String> {
-        match probe("type = \"\\u0000\"") {
-            Ok(_) => Vec::new(),
-            Err(e) => parse_expected(e.message()),
-        }
-    }
     Registry {
-        drive_schemes: names::<dyn DriveScheme>(|s| toml::from_str(s)),
-        friction_laws: names::<dyn FrictionLaw>(|s| toml::from_str(s)),
-        controllers: names::<dyn Controller>(|s| toml::from_str(s)),
-        motor_models: names::<dyn MotorModel>(|s| toml::from_str(s)),
+        drive_schemes: names("drive"),
+        friction_laws: names("friction"),
+        controllers: names("controller"),
+        motor_models: names("motor"),
     }
 }
 
-/// The names in serde's "unknown variant `x`, expected one of `a`, `b`" (or "expected `a`").
-fn parse_expected(message: &str) -> Vec<String> {
-    let Some(rest) = message.split_once("expected").map(|(_, r)| r) else {
-        return Vec::new();
+/// One plugin's keys (`--keys NAME`).
+#[derive(Serialize, Debug)]
+struct PluginKeys {
+    /// The plugin's `type`.
+    name: String,
+    /// Its family: `motor`, `drive`, `friction` or `controller`.
+    family: String,
+    /// Its keys.
+    keys: Vec<resodrive::stage::json_schema::KeyDoc>,
+}
+
+fn print_keys(name: &str, json: bool) -> Result<(), Error> {
+    let Some((family, keys)) = resodrive::stage::json_schema::plugin_keys(name) else {
+        let reg = registry();
+        let mut all: Vec<String> = [
+            reg.drive_schemes,
+            reg.friction_laws,
+            reg.controllers,
+            reg.motor_models,
+        ]
+        .concat();
+        all.sort();
+        return Err(Error::Located(Box::new(
+            resodrive::stage::InputError::new("--keys", format!("no plugin is named `{name}`"))
+                .allowed(all),
+        )));
     };
-    let mut names: Vec<String> = rest
-        .split('`')
-        .skip(1)
-        .step_by(2)
-        .map(str::to_string)
-        .collect();
-    names.sort();
-    names
+    if json {
+        return print_json(&PluginKeys {
+            name: name.to_string(),
+            family: family.to_string(),
+            keys,
+        });
+    }
+    crate::outln!("{family} plugin `{name}`: `type = \"{name}\"` and")?;
+    for k in keys {
+        let default = if k.required {
+            "required".to_string()
+        } else if k.default.is_empty() {
+            "optional".to_string()
+        } else {
+            format!("default {}", k.default)
+        };
+        crate::outln!(
+            "  {:<28} {:<18} {:<20} {}",
+            k.key,
+            k.kind,
+            default,
+            k.description
+        )?;
+    }
+    Ok(())
 }
 
 /// Runs `resodrive plugins`.
 pub fn run(args: Args) -> Result<(), Error> {
+    if let Some(name) = &args.keys {
+        return print_keys(name, args.json);
+    }
     let reg = registry();
     if args.json {
         return print_json(&reg);
