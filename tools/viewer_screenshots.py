@@ -355,7 +355,7 @@ def main() -> int:
         page.goto(url)
         deadline = started + args.timeout_s
         summary["ok"] = wait_until_loaded(page, layout, deadline)
-        page.wait_for_timeout(3000)
+        summary["settled"] = wait_until_still(page, deadline)
         page.screenshot(path=str(args.out / "window.png"))
         summary["panels"] = shoot_panels(page, layout, args.out)
         summary["problems"] = [e for e in console_errors if e.startswith("Player problem")]
@@ -383,6 +383,18 @@ def wait_until_loaded(page, layout: dict, deadline: float) -> bool:
         if count >= wanted and page.locator("[data-testid='PlaybackTime-text']").count():
             return True
         page.wait_for_timeout(500)
+    return False
+
+
+def wait_until_still(page, deadline: float) -> bool:
+    """True once two screenshots 2 s apart are the same (the plots have read every block)."""
+    previous = None
+    while time.monotonic() < deadline:
+        page.wait_for_timeout(2000)
+        shot = page.screenshot()
+        if shot == previous:
+            return True
+        previous = shot
     return False
 
 

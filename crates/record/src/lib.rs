@@ -6,6 +6,7 @@
 //! - [`WavSink`]: the vibrator noise signal as a 48 kHz 16-bit WAV ([`WavSpool`] and
 //!   [`write_wav_from_spool`]: the same bytes, streamed through a file).
 //! - [`recover_mcap`]: a valid MCAP of every complete chunk of a killed run's file.
+//! - [`foxglove_layout`]: the Foxglove / Lichtblick layout of a stage's recordings.
 //! - [`LiveSink`]: the MCAP's servo and `/tf` messages, decimated, served live over the
 //!   Foxglove WebSocket protocol.
 //!
@@ -20,6 +21,7 @@ mod background;
 mod chain;
 mod csv;
 mod error;
+mod layout;
 mod live;
 mod mcap_sink;
 mod messages;
@@ -31,6 +33,7 @@ pub use background::{BackgroundSink, DEFAULT_BATCH_CYCLES};
 pub use chain::{AxisLink, FixedLink, JointKind, KinematicChain};
 pub use csv::{CSV_FLUSH_BYTES, CsvConfig, CsvSink};
 pub use error::{RecordError, RecordResult};
+pub use layout::{LayoutView, foxglove_layout};
 pub use live::{LiveConfig, LiveSink};
 pub use mcap_sink::{
     FLUSH_EVERY_CYCLES, METADATA_NAME, METRICS_TOPIC, McapConfig, McapSink, RunInfo, TF_TOPIC,
@@ -38,6 +41,7 @@ pub use mcap_sink::{
 };
 pub use messages::time_ns;
 pub use recover::{RecoverReport, recover_mcap};
+pub use schemas::MetricsKind;
 pub use wav::{
     SpoolInfo, WAV_SAMPLE_RATE_HZ, WavConfig, WavGain, WavReport, WavSink, WavSpool, auto_gain,
     resample_linear, write_wav_from_spool, write_wav_mono_16,

@@ -2,7 +2,7 @@
 
 use crate::chain::{ChainFrames, KinematicChain};
 use crate::messages::{self, Stamp, time_ns};
-use crate::schemas;
+use crate::schemas::{self, MetricsKind};
 use crate::{RecordError, RecordResult};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
@@ -71,6 +71,9 @@ pub struct McapConfig {
     /// last half second on disk for `resodrive recover`; 0 flushes only when a chunk fills.
     /// Counted in cycles, not wall time, so the bytes stay the same run to run.
     pub flush_every_cycles: u64,
+    /// Which document [`McapSink::finish`] will write on `/resodrive/metrics` (default
+    /// [`MetricsKind::Run`]), so that the channel's schema names its fields.
+    pub metrics: MetricsKind,
 }
 
 /// Default of [`McapConfig::flush_every_cycles`]: 10 000 servo cycles (0.5 s at 20 kHz;
@@ -86,7 +89,23 @@ impl Default for McapConfig {
             compression_threads: 0,
             chunk_size_bytes: WriteOptions::DEFAULT_CHUNK_SIZE,
             flush_every_cycles: FLUSH_EVERY_CYCLES,
+            metrics: MetricsKind::Run,
         }
+    }
+}
+
+/// `value` with every `null` object member removed, at any depth (array items are kept).
+fn without_nulls(value: &serde_json::Value) -> serde_json::Value {
+    use serde_json::Value;
+    match value {
+        Value::Object(map) => Value::Object(
+            map.iter()
+                .filter(|(_, v)| !v.is_null())
+                .map(|(k, v)| (k.clone(), without_nulls(v)))
+                .collect(),
+        ),
+        Value::Array(items) => Value::Array(items.iter().map(without_nulls).collect()),
+        other => other.clone(),
     }
 }
 
@@ -181,10 +200,11 @@ impl<W: Write + Seek> McapSink<W> {
             schemas::FRAME_TRANSFORMS_SCHEMA_NAME,
             schemas::FRAME_TRANSFORMS_SCHEMA,
         )?;
+        let axis_names: Vec<&str> = chain.axes.iter().map(|a| a.name.as_str()).collect();
         let metrics_schema = json_schema(
             &mut w,
             schemas::METRICS_SCHEMA_NAME,
-            schemas::METRICS_SCHEMA,
+            &schemas::metrics_schema(config.metrics, &axis_names),
         )?;
 
         let mut axes = Vec::with_capacity(chain.axes.len());
@@ -235,16 +255,20 @@ impl<W: Write + Seek> McapSink<W> {
         self.cycles
     }
 
-    /// Writes `metrics` (any JSON value, normally an object) on `/resodrive/metrics` at the
-    /// last message time, closes the file (summary, indexes, footer), flushes and hands back
-    /// the stream. Returns the first error met during the run, if any, after closing.
+    /// Writes `metrics` (any JSON value, normally an object, of the document
+    /// [`McapConfig::metrics`] names) on `/resodrive/metrics` at the last message time, closes
+    /// the file (summary, indexes, footer), flushes and hands back the stream. Object members
+    /// that are `null` (a figure that does not exist for the run) are left out: the viewers
+    /// read no nullable types from a JSON schema. Returns the first error met during the run,
+    /// if any, after closing.
     pub fn finish(mut self, metrics: &serde_json::Value) -> RecordResult<W> {
+        let metrics = without_nulls(metrics);
         let Some(mut writer) = self.writer.take() else {
             return Err(RecordError::config("MCAP sink already closed"));
         };
         if self.error.is_none() {
             self.buf.clear();
-            let written = serde_json::to_writer(&mut self.buf, metrics)
+            let written = serde_json::to_writer(&mut self.buf, &metrics)
                 .map_err(RecordError::from)
                 .and_then(|()| {
                     let header = MessageHeader {

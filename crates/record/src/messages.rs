@@ -33,6 +33,12 @@ struct ServoMessage<'a> {
     encoder_m: Real,
     error_m: Real,
     velocity_m_s: Real,
+    command_um: Real,
+    position_um: Real,
+    encoder_um: Real,
+    error_nm: Real,
+    velocity_mm_s: Real,
+    command_velocity_mm_s: Real,
     effort: Real,
     tone_amplitudes_n: ToneColumn<'a>,
     tone_frequencies_hz: ToneColumn<'a>,
@@ -61,6 +67,14 @@ pub fn write_servo(
         encoder_m: f.encoder_m,
         error_m: f.error_m,
         velocity_m_s: f.velocity_m_s,
+        // The same figures in units a plot's axis steps through (a viewer's axis ticks do
+        // not go below 1e-3, so a micrometre error in metres draws flat).
+        command_um: f.command_m * 1e6,
+        position_um: f.position_m * 1e6,
+        encoder_um: f.encoder_m * 1e6,
+        error_nm: f.error_m * 1e9,
+        velocity_mm_s: f.velocity_m_s * 1e3,
+        command_velocity_mm_s: f.command_velocity_m_s * 1e3,
         effort: f.effort,
         tone_amplitudes_n: ToneColumn {
             tones,
@@ -230,6 +244,7 @@ mod tests {
         waveform.electrode = Electrode::Reverse;
         let frame = AxisFrame {
             position_m: 1.25e-6,
+            error_m: -3.5e-9,
             effort: -0.5,
             waveform,
             ..Default::default()
@@ -240,6 +255,8 @@ mod tests {
         assert_eq!(v["cycle"], 7);
         assert_eq!(v["t_s"], 3.5e-4);
         assert_eq!(v["position_m"], 1.25e-6);
+        assert!((v["position_um"].as_f64().expect("number") - 1.25).abs() < 1e-12);
+        assert!((v["error_nm"].as_f64().expect("number") + 3.5).abs() < 1e-12);
         assert_eq!(v["effort"], -0.5);
         assert_eq!(v["electrode"], -1);
         assert_eq!(v["tone_amplitudes_n"], serde_json::json!([12.5, 3.0]));

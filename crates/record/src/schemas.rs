@@ -1,4 +1,10 @@
 //! The JSON schemas (encoding `jsonschema`) of the MCAP channels.
+//!
+//! Every schema is an object with `properties` for each field, its type and its unit in the
+//! `description`, and stays inside what Foxglove and Lichtblick read from a JSON schema: each
+//! object (nested ones too) has `properties`, each `type` is one of `boolean`, `string`,
+//! `number`, `integer`, `object` or `array` (no type lists, so a figure that can be missing
+//! is left out of its message rather than written as `null`, and is not `required`).
 
 /// Schema name of `/resodrive/<axis>/servo`.
 pub const SERVO_SCHEMA_NAME: &str = "resodrive.ServoFrame";
@@ -23,6 +29,12 @@ pub const SERVO_SCHEMA: &str = r#"{
     "encoder_m": {"type": "number", "description": "Encoder reading at the start of the cycle [m]"},
     "error_m": {"type": "number", "description": "Following error, command minus encoder [m]"},
     "velocity_m_s": {"type": "number", "description": "True velocity at the end of the cycle [m/s]"},
+    "command_um": {"type": "number", "description": "Commanded position [um] (command_m in plot-friendly units)"},
+    "position_um": {"type": "number", "description": "True position at the end of the cycle [um]"},
+    "encoder_um": {"type": "number", "description": "Encoder reading at the start of the cycle [um]"},
+    "error_nm": {"type": "number", "description": "Following error, command minus encoder [nm]"},
+    "velocity_mm_s": {"type": "number", "description": "True velocity at the end of the cycle [mm/s]"},
+    "command_velocity_mm_s": {"type": "number", "description": "Commanded velocity [mm/s]"},
     "effort": {"type": "number", "description": "Controller effort held during the cycle, in [-1, 1]"},
     "tone_amplitudes_n": {"type": "array", "items": {"type": "number"}, "description": "Tip-force amplitude of each drive tone [N]"},
     "tone_frequencies_hz": {"type": "array", "items": {"type": "number"}, "description": "Frequency of each drive tone [Hz]"},
@@ -34,7 +46,8 @@ pub const SERVO_SCHEMA: &str = r#"{
     "vibrator_tip_velocity_m_s": {"type": "number", "description": "Vibrator tip velocity at the end of the cycle [m/s] (the noise signal)"}
   },
   "required": ["t_s", "cycle", "command_m", "command_velocity_m_s", "position_m", "encoder_m",
-    "error_m", "velocity_m_s", "effort", "tone_amplitudes_n", "tone_frequencies_hz", "electrode",
+    "error_m", "velocity_m_s", "command_um", "position_um", "encoder_um", "error_nm",
+    "velocity_mm_s", "command_velocity_mm_s", "effort", "tone_amplitudes_n", "tone_frequencies_hz", "electrode",
     "normal_load_n", "friction_n", "guide_friction_n", "vibrator_angle_rad",
     "vibrator_tip_velocity_m_s"]
 }
@@ -61,13 +74,169 @@ pub const SUBSTEP_SCHEMA: &str = r#"{
 }
 "#;
 
-/// `/resodrive/metrics`: the run's metrics, one message at the end (any JSON object).
-pub const METRICS_SCHEMA: &str = r#"{
-  "title": "resodrive.Metrics",
-  "description": "Metrics of the run, written once when the run ends",
-  "type": "object"
+/// Which document `/resodrive/metrics` carries, so that its schema names every field.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MetricsKind {
+    /// `resodrive run`'s summary (DESIGN.md's `run --json` without its wall-clock figures):
+    /// stage, drive, duration, servo steps, interrupted, per-axis figures, the contour error.
+    #[default]
+    Run,
+    /// `resodrive serve`'s closing figures: stage, command, servo steps, duration, seed.
+    Serve,
 }
-"#;
+
+/// The figures of one axis in a run's metrics: (key, JSON type, description, required).
+const AXIS_METRICS: [(&str, &str, &str, bool); 7] = [
+    (
+        "max_abs_error_nm",
+        "number",
+        "Largest |command - encoder| after the settle time [nm]",
+        true,
+    ),
+    (
+        "rms_error_nm",
+        "number",
+        "RMS of command - encoder after the settle time [nm]",
+        true,
+    ),
+    (
+        "mean_velocity_mm_s",
+        "number",
+        "Mean velocity over the measured part (least-squares slope of position) [mm/s]",
+        true,
+    ),
+    (
+        "velocity_ripple",
+        "number",
+        "Std-dev of the 1 ms-smoothed velocity over its mean magnitude [1]",
+        true,
+    ),
+    (
+        "noise_level_db",
+        "number",
+        "A-weighted vibrator tip velocity level [dB re 1e-9 m/s]",
+        true,
+    ),
+    (
+        "dominant_rad_s",
+        "number",
+        "Dominant low-frequency peak of the noise signal [rad/s]; absent when there is none",
+        false,
+    ),
+    (
+        "stick_slip_rad_s",
+        "number",
+        "Stick-slip onset rate x 2 pi [rad/s]; absent without stick-slip",
+        false,
+    ),
+];
+
+/// The top-level figures of a run's metrics (besides `axes` and `contour_error_nm`).
+const RUN_METRICS: [(&str, &str, &str, bool); 5] = [
+    ("stage", "string", "Stage name", true),
+    ("drive", "string", "Drive scheme of the first axis", true),
+    ("duration_s", "number", "Simulated duration [s]", true),
+    ("servo_steps", "integer", "Servo cycles simulated", true),
+    (
+        "interrupted",
+        "boolean",
+        "True when the run was stopped early by an interrupt",
+        true,
+    ),
+];
+
+/// The figures of `resodrive serve`'s metrics.
+const SERVE_METRICS: [(&str, &str, &str, bool); 5] = [
+    ("stage", "string", "Stage name", true),
+    ("command", "string", "The resodrive command that wrote the file (serve)", true),
+    ("servo_steps", "integer", "Servo cycles simulated while serving", true),
+    ("duration_s", "number", "Simulated time served [s]", true),
+    ("seed", "integer", "Seed of the run's random numbers", true),
+];
+
+/// An object schema of `fields` (key, type, description, required), plus `extra` properties
+/// (key, schema, required) after them.
+fn object_schema(
+    title: Option<&str>,
+    description: &str,
+    fields: &[(&str, &str, &str, bool)],
+    extra: Vec<(String, serde_json::Value, bool)>,
+) -> serde_json::Value {
+    let mut properties = serde_json::Map::new();
+    let mut required = Vec::new();
+    for &(key, kind, text, needed) in fields {
+        properties.insert(
+            key.to_owned(),
+            serde_json::json!({"type": kind, "description": text}),
+        );
+        if needed {
+            required.push(key.to_owned());
+        }
+    }
+    for (key, schema, needed) in extra {
+        if needed {
+            required.push(key.clone());
+        }
+        properties.insert(key, schema);
+    }
+    let mut schema = serde_json::Map::new();
+    if let Some(title) = title {
+        schema.insert("title".into(), title.into());
+    }
+    schema.insert("description".into(), description.into());
+    schema.insert("type".into(), "object".into());
+    schema.insert("properties".into(), properties.into());
+    schema.insert("required".into(), required.into());
+    schema.into()
+}
+
+/// `/resodrive/metrics`: the schema of the run's metrics message (one message, at the end)
+/// for a stage whose axes are named `axes`, in stage order.
+pub fn metrics_schema(kind: MetricsKind, axes: &[&str]) -> String {
+    let schema = match kind {
+        MetricsKind::Run => {
+            let per_axis = axes
+                .iter()
+                .map(|&axis| {
+                    let figures = object_schema(
+                        None,
+                        &format!("Figures of axis {axis} after the settle time"),
+                        &AXIS_METRICS,
+                        Vec::new(),
+                    );
+                    (axis.to_owned(), figures, true)
+                })
+                .collect();
+            let axes_schema = object_schema(None, "Per-axis figures by axis name", &[], per_axis);
+            let contour = object_schema(
+                None,
+                "Contour error of an XY circle after the settle time; absent for other moves",
+                &[
+                    ("max", "number", "Largest contour error [nm]", true),
+                    ("rms", "number", "RMS contour error [nm]", true),
+                ],
+                Vec::new(),
+            );
+            object_schema(
+                Some(METRICS_SCHEMA_NAME),
+                "Metrics of the run (run --json without its wall-clock figures), written once when the run ends",
+                &RUN_METRICS,
+                vec![
+                    ("axes".to_owned(), axes_schema, true),
+                    ("contour_error_nm".to_owned(), contour, false),
+                ],
+            )
+        }
+        MetricsKind::Serve => object_schema(
+            Some(METRICS_SCHEMA_NAME),
+            "Figures of a resodrive serve session, written once when the server stops",
+            &SERVE_METRICS,
+            Vec::new(),
+        ),
+    };
+    serde_json::to_string_pretty(&schema).expect("a JSON value serialises")
+}
 
 /// `/tf`: Foxglove's `foxglove.FrameTransforms` (same structure, names and requirements as
 /// the JSON schema the Foxglove SDK publishes for it).
@@ -133,14 +302,34 @@ mod tests {
 
     #[test]
     fn schemas_are_json_with_their_names_as_title() {
+        let run = metrics_schema(MetricsKind::Run, &["x", "y"]);
+        let serve = metrics_schema(MetricsKind::Serve, &["x"]);
         for (name, schema) in [
             (SERVO_SCHEMA_NAME, SERVO_SCHEMA),
             (SUBSTEP_SCHEMA_NAME, SUBSTEP_SCHEMA),
-            (METRICS_SCHEMA_NAME, METRICS_SCHEMA),
+            (METRICS_SCHEMA_NAME, run.as_str()),
+            (METRICS_SCHEMA_NAME, serve.as_str()),
             (FRAME_TRANSFORMS_SCHEMA_NAME, FRAME_TRANSFORMS_SCHEMA),
         ] {
             let v: serde_json::Value = serde_json::from_str(schema).expect("schema parses");
             assert_eq!(v["title"], name);
+            assert_eq!(v["type"], "object");
+            assert!(v["properties"].is_object(), "{name} has properties");
         }
+    }
+
+    #[test]
+    fn run_metrics_name_each_axis_and_require_the_figures_that_always_exist() {
+        let v: serde_json::Value =
+            serde_json::from_str(&metrics_schema(MetricsKind::Run, &["x", "y"])).expect("json");
+        let axes = &v["properties"]["axes"];
+        assert_eq!(axes["required"], serde_json::json!(["x", "y"]));
+        let x = &axes["properties"]["x"];
+        assert_eq!(x["properties"]["rms_error_nm"]["type"], "number");
+        let required = x["required"].as_array().expect("required");
+        assert!(required.contains(&"rms_error_nm".into()));
+        assert!(!required.contains(&"stick_slip_rad_s".into()));
+        let top = v["required"].as_array().expect("required");
+        assert!(top.contains(&"axes".into()) && !top.contains(&"contour_error_nm".into()));
     }
 }

@@ -5,6 +5,7 @@ pub mod check;
 pub mod common;
 pub mod friction;
 pub mod inspect;
+pub mod layout;
 pub mod plugins;
 pub mod records;
 pub mod recover;
@@ -46,6 +47,8 @@ enum Command {
     Sweep(sweep::Args),
     /// A virtual PI C-867: GCS 2.0 over TCP for PIPython in front of the simulated stage.
     Serve(serve::Args),
+    /// The Foxglove / Lichtblick layout for a stage's recordings (3-D view scaled to it).
+    Layout(layout::Args),
 }
 
 /// Runs the chosen subcommand.
@@ -61,5 +64,6 @@ pub fn dispatch(cli: Cli) -> Result<(), Error> {
         Command::Recover(args) => recover::run(args),
         Command::Sweep(args) => sweep::run(args),
         Command::Serve(args) => serve::run(args),
+        Command::Layout(args) => layout::run(args),
     }
 }

@@ -7,7 +7,7 @@
 use resodrive::core::{AxisFrame, Error, Real, SubstepFrame, TraceSink};
 use resodrive::record::{
     AxisLink, BackgroundSink, CsvConfig, CsvSink, FixedLink, JointKind, KinematicChain, McapConfig,
-    McapSink, RunInfo, WavConfig, WavSpool, write_wav_from_spool,
+    McapSink, MetricsKind, RunInfo, WavConfig, WavSpool, write_wav_from_spool,
 };
 use resodrive::sim::stage::{AxisKind, LoadedStage};
 use std::fs::File;
@@ -295,6 +295,8 @@ pub struct Requests<'a> {
     pub substep_every: u32,
     /// `--force`.
     pub force: bool,
+    /// The document the MCAP's `/resodrive/metrics` will carry (its schema's fields).
+    pub metrics: MetricsKind,
 }
 
 impl Sinks {
@@ -325,6 +327,7 @@ impl Sinks {
                 };
                 let config = McapConfig {
                     substep_every: req.substep_every,
+                    metrics: req.metrics,
                     ..McapConfig::default()
                 };
                 let file = BufWriter::with_capacity(1 << 20, staged.create()?);

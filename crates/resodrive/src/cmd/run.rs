@@ -4,6 +4,7 @@ use super::common::{Progress, load, peak_rss_mb, print_json};
 use super::records::{Requests, Sinks};
 use crate::outln;
 use resodrive::core::{Error, Real};
+use resodrive::record::MetricsKind;
 use resodrive::sim::experiment::{self, ContourRequest, RunOptions, RunSpec};
 use resodrive::sim::stage::StageConfig;
 use resodrive::sim::trajectory::Trajectory;
@@ -339,6 +340,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         wav: args.wav.as_deref(),
         substep_every: args.substep_every,
         force: args.force,
+        metrics: MetricsKind::Run,
     };
     // The handlers first: a signal while the files open must not kill the process.
     let stop = interrupt_flag();

@@ -6,7 +6,7 @@
 use super::common::load;
 use super::records::{Requests, Sinks, chain};
 use resodrive::core::{Error, Real};
-use resodrive::record::{LiveConfig, LiveSink};
+use resodrive::record::{LiveConfig, LiveSink, MetricsKind};
 use resodrive_serve::{Device, DeviceSetup, DriveChoices, ServerOptions};
 use std::io::Write;
 use std::net::SocketAddr;
@@ -99,6 +99,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         wav: None,
         substep_every: 0,
         force: args.force,
+        metrics: MetricsKind::Serve,
     };
     let mut sinks = Sinks::open(&requests, &stage, args.seed)?;
     let mut device = Device::new(DeviceSetup {
