@@ -15,6 +15,10 @@ const COLOURS: [&str; 10] = [
 /// The 3-D view's vertical field of view [deg] (Foxglove's default).
 const FOVY_DEG: Real = 45.0;
 
+/// Length of a frame-axis arrow at `axisScale` 1 [m] (Foxglove Studio's 3-D panel: shaft
+/// 0.154 m + head 0.046 m); `axisScale` multiplies it.
+const AXIS_ARROW_M: Real = 0.2;
+
 /// The smallest 1-2-5 × 10^k [m] at or above `span_m` (a round grid size).
 fn round_up_125(span_m: Real) -> Real {
     let decade = 10f64.powf(span_m.log10().floor());
@@ -140,7 +144,7 @@ fn top_home_m(chain: &KinematicChain) -> [Real; 3] {
 
 /// The layout for a recording of a stage whose kinematic chain is `chain`, its 3-D view as
 /// `view` says: the camera 1.5 extents from its target (the extent fills about 80 % of the
-/// view's height), the frame axes a tenth of the span long, their labels a twentieth, the
+/// view's height), the frame axes a tenth of the span long (the labels keep the viewer's size), the
 /// grid (on the base) the extent rounded up to 1-2-5 with ten cells. Plots show each
 /// axis's `error_nm` and `effort` over log time (simulated time).
 ///
@@ -185,8 +189,7 @@ pub fn foxglove_layout(chain: &KinematicChain, view: LayoutView) -> Value {
             "scene": {
                 "transforms": {
                     "showLabel": true,
-                    "axisScale": tidy(span_m / 10.0),
-                    "labelSize": tidy(span_m / 20.0),
+                    "axisScale": tidy(span_m / 10.0 / AXIS_ARROW_M),
                     "lineWidth": 1
                 }
             },
@@ -312,7 +315,7 @@ mod tests {
         assert_eq!(camera(&wide), json!(0.0375));
         assert_eq!(camera(&narrow), json!(3.75e-5));
         let axes = &narrow["configById"]["3D!resodrive"]["scene"]["transforms"]["axisScale"];
-        assert_eq!(axes, &json!(2.5e-6));
+        assert_eq!(axes, &json!(1.25e-5), "2.5 µm arrows of 0.2 m at scale 1");
     }
 
     #[test]
@@ -326,12 +329,16 @@ mod tests {
             [0.0, 0.0, 0.02],
         );
         assert_eq!(top_home_m(&chain), [0.0, 0.0, 0.035]);
-        let camera = |view| foxglove_layout(&chain, view)["configById"]["3D!resodrive"]
-            ["cameraState"]
-            .clone();
+        let camera = |view| {
+            foxglove_layout(&chain, view)["configById"]["3D!resodrive"]["cameraState"].clone()
+        };
         let whole = camera(LayoutView::Stage { span_m: 0.025 });
         assert_eq!(whole["targetOffset"], json!([0.0, 0.0, 0.0175]));
-        assert_eq!(whole["distance"], json!(0.0525), "the 35 mm stack is taller than 25 mm");
+        assert_eq!(
+            whole["distance"],
+            json!(0.0525),
+            "the 35 mm stack is taller than 25 mm"
+        );
         let top = camera(LayoutView::Top { span_m: 0.001 });
         assert_eq!(top["targetOffset"], json!([0.0, 0.0, 0.035]));
         assert_eq!(top["distance"], json!(0.0015));

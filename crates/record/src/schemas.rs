@@ -149,8 +149,18 @@ const RUN_METRICS: [(&str, &str, &str, bool); 5] = [
 /// The figures of `resodrive serve`'s metrics.
 const SERVE_METRICS: [(&str, &str, &str, bool); 5] = [
     ("stage", "string", "Stage name", true),
-    ("command", "string", "The resodrive command that wrote the file (serve)", true),
-    ("servo_steps", "integer", "Servo cycles simulated while serving", true),
+    (
+        "command",
+        "string",
+        "The resodrive command that wrote the file (serve)",
+        true,
+    ),
+    (
+        "servo_steps",
+        "integer",
+        "Servo cycles simulated while serving",
+        true,
+    ),
     ("duration_s", "number", "Simulated time served [s]", true),
     ("seed", "integer", "Seed of the run's random numbers", true),
 ];

@@ -62,6 +62,7 @@ mod record_csv;
 mod record_determinism;
 mod record_mcap;
 mod record_python;
+mod record_schemas;
 mod record_tee;
 mod record_wav;
 mod records_cli_bad_input;

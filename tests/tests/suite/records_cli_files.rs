@@ -479,5 +479,8 @@ fn foxglove_layout_plots_fields_the_recorder_writes() {
         }
     }
     plotted.sort();
-    assert_eq!(plotted, ["x.effort", "x.error_m", "y.effort", "y.error_m"]);
+    assert_eq!(
+        plotted,
+        ["x.effort", "x.error_nm", "y.effort", "y.error_nm"]
+    );
 }
