@@ -355,6 +355,10 @@ def main() -> int:
         page.goto(url)
         deadline = started + args.timeout_s
         summary["ok"] = wait_until_loaded(page, layout, deadline)
+        # The 3-D panel's first-use tip covers a corner of it: dismiss it as a user would.
+        tips = page.locator("[aria-label='Dismiss']")
+        for i in range(tips.count()):
+            tips.nth(i).click()
         summary["settled"] = wait_until_still(page, deadline)
         page.screenshot(path=str(args.out / "window.png"))
         summary["panels"] = shoot_panels(page, layout, args.out)

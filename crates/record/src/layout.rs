@@ -144,7 +144,7 @@ fn top_home_m(chain: &KinematicChain) -> [Real; 3] {
 
 /// The layout for a recording of a stage whose kinematic chain is `chain`, its 3-D view as
 /// `view` says: the camera 1.5 extents from its target (the extent fills about 80 % of the
-/// view's height), the frame axes a tenth of the span long (the labels keep the viewer's size), the
+/// view's height), the frame axes a tenth of the span long, their labels a thirtieth of the extent high, the
 /// grid (on the base) the extent rounded up to 1-2-5 with ten cells. Plots show each
 /// axis's `error_nm` and `effort` over log time (simulated time).
 ///
@@ -190,6 +190,7 @@ pub fn foxglove_layout(chain: &KinematicChain, view: LayoutView) -> Value {
                 "transforms": {
                     "showLabel": true,
                     "axisScale": tidy(span_m / 10.0 / AXIS_ARROW_M),
+                    "labelSize": tidy(extent_m / 30.0),
                     "lineWidth": 1
                 }
             },
