@@ -180,6 +180,27 @@ impl AdaptivePid {
     pub fn state(&self) -> &PidState {
         &self.state
     }
+
+    /// One cycle of the law with `extra_effort` [effort] added before saturation and
+    /// anti-windup ([`PidState::step_with_feed_forward`]).
+    pub fn effort_with_feed_forward(
+        &mut self,
+        setpoint: &Setpoint,
+        measured_m: Real,
+        period_s: Real,
+        extra_effort: Real,
+    ) -> Real {
+        let gains = self.gains_at(setpoint.velocity_m_s);
+        let shaping = self.shaping();
+        self.state.step_with_feed_forward(
+            &gains,
+            &shaping,
+            setpoint,
+            measured_m,
+            period_s,
+            extra_effort,
+        )
+    }
 }
 
 /// Piecewise-linear g(speed) through `table` (validated: non-empty, speeds increasing),

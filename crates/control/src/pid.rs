@@ -117,7 +117,8 @@ pub struct PidTerms {
     pub integral: Real,
     /// Derivative term −kd·v (derivative on the measurement).
     pub derivative: Real,
-    /// Feed-forward kff·v_cmd + kaff·a_cmd.
+    /// Feed-forward kff·v_cmd + kaff·a_cmd, plus the extra effort of
+    /// [`PidState::step_with_feed_forward`] when given.
     pub feed_forward: Real,
     /// Static-friction offset ±deadband_compensation or 0.
     pub deadband: Real,
@@ -150,6 +151,48 @@ impl PidState {
         setpoint: &Setpoint,
         measured_m: Real,
         period_s: Real,
+    ) -> Real {
+        self.step_inner(gains, shaping, setpoint, measured_m, period_s, None)
+    }
+
+    /// [`Self::step`] with an extra feed-forward `extra_effort` [effort] (e.g. a friction
+    /// observer's estimate) added to the sum before saturation, so the anti-windup sees it:
+    /// the integral freezes when P + I + D + FF + extra saturates. A non-finite
+    /// `extra_effort` gives effort 0, like any non-finite input.
+    pub fn step_with_feed_forward(
+        &mut self,
+        gains: &PidGains,
+        shaping: &PidShaping,
+        setpoint: &Setpoint,
+        measured_m: Real,
+        period_s: Real,
+        extra_effort: Real,
+    ) -> Real {
+        if !extra_effort.is_finite() {
+            self.last = PidTerms::default();
+            return 0.0;
+        }
+        self.step_inner(
+            gains,
+            shaping,
+            setpoint,
+            measured_m,
+            period_s,
+            Some(extra_effort),
+        )
+    }
+
+    /// The law; `extra` is added to the fixed terms when present (absent: not even a `+ 0.0`,
+    /// which would turn a −0 sum into +0, so [`Self::step`] keeps its exact bits).
+    #[inline(always)]
+    fn step_inner(
+        &mut self,
+        gains: &PidGains,
+        shaping: &PidShaping,
+        setpoint: &Setpoint,
+        measured_m: Real,
+        period_s: Real,
+        extra: Option<Real>,
     ) -> Real {
         debug_assert!(period_s > 0.0, "the servo period must be positive");
         let inputs_finite = measured_m.is_finite()
@@ -189,6 +232,10 @@ impl PidState {
         };
         let deadband = shaping.deadband_compensation * direction;
         let fixed = proportional + derivative + feed_forward + deadband;
+        let (fixed, feed_forward) = match extra {
+            Some(x) => (fixed + x, feed_forward + x),
+            None => (fixed, feed_forward),
+        };
 
         let limit = shaping.effort_limit;
         let integral_limit = shaping.integrator_limit;
@@ -329,6 +376,28 @@ impl Pid {
     /// The controller's memory (integral, last terms).
     pub fn state(&self) -> &PidState {
         &self.state
+    }
+
+    /// One cycle of the law with `extra_effort` [effort] added before saturation and
+    /// anti-windup ([`PidState::step_with_feed_forward`]): how a controller built on this one
+    /// adds its own feed-forward without copying the law.
+    pub fn effort_with_feed_forward(
+        &mut self,
+        setpoint: &Setpoint,
+        measured_m: Real,
+        period_s: Real,
+        extra_effort: Real,
+    ) -> Real {
+        let gains = self.gains();
+        let shaping = self.shaping();
+        self.state.step_with_feed_forward(
+            &gains,
+            &shaping,
+            setpoint,
+            measured_m,
+            period_s,
+            extra_effort,
+        )
     }
 }
 

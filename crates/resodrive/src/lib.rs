@@ -22,9 +22,10 @@ pub mod friction {
     pub use resodrive_stage::friction as load;
 }
 
-/// The drive-scheme plugins linked into this build.
+/// The plugins linked into this build (drive schemes, motor families, controllers).
 pub mod plugins {
     pub use resodrive_dsdf as dsdf;
+    pub use resodrive_friction_compensation as friction_compensation;
     pub use resodrive_inertia_drive as inertia_drive;
     pub use resodrive_single_source as single_source;
 }
@@ -35,4 +36,5 @@ pub fn link_plugins() {
     resodrive_single_source::link();
     resodrive_dsdf::link();
     resodrive_inertia_drive::link();
+    resodrive_friction_compensation::link();
 }
