@@ -25,6 +25,7 @@
 //! the numbers the run produced.
 
 mod analysis;
+pub mod compare;
 mod experiments;
 pub mod report;
 mod sinks;
@@ -99,34 +100,128 @@ impl ExperimentKind {
     }
 }
 
-/// The two drive schemes the paper compares, by their registered names.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Drive {
-    /// The conventional single-source drive (`type = "single_source"`).
-    SingleSource,
-    /// The paper's dual-source dual-frequency drive (`type = "dsdf"`).
-    Dsdf,
+/// One configuration of a comparison, `DRIVE[+CONTROLLER]`: a registered drive-scheme type
+/// name for every axis and, optionally, a registered controller type that replaces the
+/// stage's controller ([`Configuration::overrides`]). Everything else is the stage as given.
+///
+/// Serialized as its text (`"dsdf"`, `"single_source+lugre_compensated"`), so the paper's
+/// pair writes the same JSON as the closed two-drive enum it replaces.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Configuration {
+    /// The drive scheme's registered `type` (`single_source`, `dsdf`, …).
+    pub drive: String,
+    /// The controller's registered `type`, when it replaces the stage's.
+    pub controller: Option<String>,
 }
 
-impl Drive {
-    /// Both drives, single-source first.
-    pub const BOTH: [Drive; 2] = [Drive::SingleSource, Drive::Dsdf];
+/// The name the paper's conventional drive is registered under.
+pub const SINGLE_SOURCE: &str = "single_source";
+/// The name the paper's dual-source dual-frequency drive is registered under.
+pub const DSDF: &str = "dsdf";
 
-    /// The registered type name (`"single_source"`, `"dsdf"`).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Drive::SingleSource => "single_source",
-            Drive::Dsdf => "dsdf",
+/// The controller type that wraps the stage's PID core with a LuGre friction observer.
+pub const LUGRE_COMPENSATED: &str = "lugre_compensated";
+
+/// The back-compatible name of a configuration (the rows' `drive` field).
+pub type Drive = Configuration;
+
+impl Configuration {
+    /// The conventional single-source drive with the stage's controller.
+    pub fn single_source() -> Self {
+        Self::drive(SINGLE_SOURCE)
+    }
+
+    /// The paper's DSDF drive with the stage's controller.
+    pub fn dsdf() -> Self {
+        Self::drive(DSDF)
+    }
+
+    /// Drive `name` with the stage's controller.
+    pub fn drive(name: &str) -> Self {
+        Self {
+            drive: name.to_string(),
+            controller: None,
         }
     }
 
-    /// A label for people (`single-source`, `DSDF`).
-    pub fn label(self) -> &'static str {
-        match self {
-            Drive::SingleSource => "single-source",
-            Drive::Dsdf => "DSDF",
+    /// The paper's pair, single-source first: the default comparison.
+    pub fn paper_pair() -> Vec<Self> {
+        vec![Self::single_source(), Self::dsdf()]
+    }
+
+    /// Parses `DRIVE[+CONTROLLER]` (names not checked against the registry here; an unknown
+    /// one fails when the stage is loaded, and the command line lists the registered ones).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let text = text.trim();
+        let (drive, controller) = match text.split_once('+') {
+            Some((d, c)) => (d.trim(), Some(c.trim())),
+            None => (text, None),
+        };
+        let valid = |s: &str| {
+            !s.is_empty()
+                && s
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        };
+        if !valid(drive) || controller.is_some_and(|c| !valid(c)) {
+            return Err(format!(
+                "`{text}`: expected DRIVE or DRIVE+CONTROLLER (registered type names)"
+            ));
         }
+        Ok(Self {
+            drive: drive.to_string(),
+            controller: controller.map(str::to_string),
+        })
+    }
+
+    /// The text form, `DRIVE` or `DRIVE+CONTROLLER` (file names, JSON, `--compare`).
+    pub fn as_str(&self) -> String {
+        match &self.controller {
+            Some(c) => format!("{}+{c}", self.drive),
+            None => self.drive.clone(),
+        }
+    }
+
+    /// A label for people (`single-source`, `DSDF`, `single-source + lugre_compensated`).
+    pub fn label(&self) -> String {
+        let drive = match self.drive.as_str() {
+            SINGLE_SOURCE => "single-source".to_string(),
+            DSDF => "DSDF".to_string(),
+            other => other.to_string(),
+        };
+        match &self.controller {
+            Some(c) => format!("{drive} + {c}"),
+            None => drive,
+        }
+    }
+
+    /// Whether this is the paper's single-source drive with the stage's controller.
+    pub fn is_single_source(&self) -> bool {
+        self.drive == SINGLE_SOURCE && self.controller.is_none()
+    }
+
+    /// Whether this is the paper's DSDF drive with the stage's controller.
+    pub fn is_dsdf(&self) -> bool {
+        self.drive == DSDF && self.controller.is_none()
+    }
+}
+
+impl std::fmt::Display for Configuration {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.as_str())
+    }
+}
+
+impl Serialize for Configuration {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(&self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for Configuration {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        Configuration::parse(&text).map_err(serde::de::Error::custom)
     }
 }
 
@@ -145,6 +240,10 @@ pub struct Options {
     pub only: Vec<ExperimentKind>,
     /// Multiplies every run's measured duration (1 = as documented; tests use less).
     pub duration_scale: Real,
+    /// The configurations of the constant-velocity, sine and noise tables, in column order
+    /// (default: the paper's pair). Force waveforms and the sensitivity spread always run
+    /// the paper's pair: they measure the DSDF advantage.
+    pub compare: Vec<Configuration>,
 }
 
 impl Options {
@@ -157,7 +256,14 @@ impl Options {
             quick: false,
             only: Vec::new(),
             duration_scale: 1.0,
+            compare: Configuration::paper_pair(),
         }
+    }
+
+    /// Whether the comparison is the paper's pair alone (then the output is the two-drive
+    /// reproduction's, byte for byte).
+    pub fn is_paper_pair(&self) -> bool {
+        self.compare == Configuration::paper_pair()
     }
 
     /// Whether experiment `kind` is selected.
@@ -766,6 +872,10 @@ pub struct Meta {
     pub experiments: Vec<ExperimentKind>,
     /// The user's `--set`s.
     pub sets: Vec<String>,
+    /// The configurations of `--compare` in column order; empty (and absent from the JSON)
+    /// for the paper's pair.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub compare: Vec<Configuration>,
     /// resodrive version.
     pub version: String,
     /// Distinct simulation runs.

@@ -15,7 +15,9 @@ mod figures;
 use super::common::{Progress, print_json};
 use resodrive::core::{Error, Real};
 use resodrive::record::{WAV_SAMPLE_RATE_HZ, auto_gain, resample_linear, write_wav_mono_16};
-use resodrive::sim::reproduce::{self, Drive, ExperimentKind, Options, Reproduction, report};
+use resodrive::sim::reproduce::{
+    self, Configuration, Drive, ExperimentKind, Options, Reproduction, report,
+};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -48,6 +50,11 @@ pub struct Args {
     /// force_waveforms, sensitivity).
     #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
+    /// Configurations of the constant-velocity, sine and noise tables, comma-separated, each
+    /// `DRIVE[+CONTROLLER]` (registered type names, `resodrive plugins`): e.g.
+    /// `single_source,dsdf,single_source+lugre_compensated`. Default the paper's pair.
+    #[arg(long, value_delimiter = ',')]
+    pub compare: Vec<String>,
     /// Multiply every run's duration (for tests; 1 = as documented).
     #[arg(long, default_value_t = 1.0, hide = true)]
     pub duration_scale: Real,
@@ -115,10 +122,51 @@ fn invocation(args: &Args, stage: &Path) -> String {
     if !args.only.is_empty() {
         s.push_str(&format!(" --only {}", args.only.join(",")));
     }
+    if !args.compare.is_empty() {
+        s.push_str(&format!(" --compare {}", args.compare.join(",")));
+    }
     if args.duration_scale != 1.0 {
         s.push_str(&format!(" --duration-scale {}", args.duration_scale));
     }
     s
+}
+
+/// The `--compare` list, every name checked against the registry (bad input, exit 2, with
+/// the registered names), no configuration twice.
+fn parse_compare(items: &[String]) -> Result<Vec<Configuration>, Error> {
+    let registry = super::plugins::registry();
+    let mut out: Vec<Configuration> = Vec::new();
+    for item in items {
+        let c = Configuration::parse(item).map_err(|e| bad(format!("--compare {e}")))?;
+        if !registry.drive_schemes.contains(&c.drive) {
+            return Err(bad(format!(
+                "--compare {item}: `{}` is not a registered drive scheme; allowed: {}",
+                c.drive,
+                quoted(&registry.drive_schemes)
+            )));
+        }
+        if let Some(ctrl) = &c.controller
+            && !registry.controllers.contains(ctrl)
+        {
+            return Err(bad(format!(
+                "--compare {item}: `{ctrl}` is not a registered controller; allowed: {}",
+                quoted(&registry.controllers)
+            )));
+        }
+        if out.contains(&c) {
+            return Err(bad(format!("--compare {item}: given twice")));
+        }
+        out.push(c);
+    }
+    Ok(out)
+}
+
+fn quoted(names: &[String]) -> String {
+    names
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Runs `resodrive reproduce`.
@@ -142,6 +190,11 @@ pub fn run(args: Args) -> Result<(), Error> {
         })?;
         only.push(kind);
     }
+    let compare = if args.compare.is_empty() {
+        Configuration::paper_pair()
+    } else {
+        parse_compare(&args.compare)?
+    };
     let options = Options {
         stage_path: stage.clone(),
         sets: args.sets.clone(),
@@ -149,6 +202,7 @@ pub fn run(args: Args) -> Result<(), Error> {
         quick: args.quick,
         only,
         duration_scale: args.duration_scale,
+        compare,
     };
     let plan = reproduce::plan(&options)?;
     prepare_out(&args.out, args.force)?;
@@ -207,7 +261,7 @@ pub fn run(args: Args) -> Result<(), Error> {
 const SOUND_VELOCITY_MM_S: Real = 0.2;
 
 /// WAV file name of one drive's noise.
-fn wav_name(drive: Drive) -> String {
+fn wav_name(drive: &Drive) -> String {
     format!(
         "noise_{}mm_s_{}.wav",
         reproduce::num(SOUND_VELOCITY_MM_S),
@@ -242,7 +296,7 @@ fn write_sounds(out: &Path, outcome: &mut Reproduction) -> Result<Vec<(String, S
             Real::from(WAV_SAMPLE_RATE_HZ),
             &mut resampled,
         );
-        let name = wav_name(*drive);
+        let name = wav_name(drive);
         let path = out.join(&name);
         let comment = format!(
             "resodrive reproduce: vibrator tip velocity, {} drive at {} mm/s; gain {gain:e} full scale per m/s \

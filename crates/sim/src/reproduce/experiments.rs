@@ -96,21 +96,23 @@ pub const SINES: [SineCase; 2] = [
 /// The paper's single-source and DSDF numbers at a constant velocity [nm] with their
 /// relation (`≈`, `>`, `<`): Sec. IV and Figs. 18–23 (MODEL.md §7). Single-source at 1 mm/s
 /// is not given.
-pub fn paper_constant_velocity(velocity_mm_s: Real, drive: Drive) -> Option<(Real, &'static str)> {
-    match drive {
+/// Other configurations have no paper number.
+pub fn paper_constant_velocity(velocity_mm_s: Real, drive: &Drive) -> Option<(Real, &'static str)> {
+    if drive.is_dsdf() {
         // Abstract and Figs. 21–23: < 10 nm from 0.001 to 1 mm/s.
-        Drive::Dsdf => Some((10.0, "<")),
-        Drive::SingleSource => {
-            if velocity_mm_s == 0.001 {
-                Some((20.0, "≈")) // Fig. 18
-            } else if velocity_mm_s == 0.025 {
-                Some((500.0, "≈")) // Fig. 19
-            } else if velocity_mm_s == 0.1 {
-                Some((1000.0, ">")) // Fig. 20
-            } else {
-                None
-            }
+        Some((10.0, "<"))
+    } else if drive.is_single_source() {
+        if velocity_mm_s == 0.001 {
+            Some((20.0, "≈")) // Fig. 18
+        } else if velocity_mm_s == 0.025 {
+            Some((500.0, "≈")) // Fig. 19
+        } else if velocity_mm_s == 0.1 {
+            Some((1000.0, ">")) // Fig. 20
+        } else {
+            None
         }
+    } else {
+        None
     }
 }
 
@@ -138,29 +140,31 @@ const STRIBECK_VELOCITY_M_S: Real = 1e-3;
 /// of `ModeResonance::q` (τ = 2Q/ω ≈ 0.1 ms, two servo cycles at 155 kHz), 100 twice that.
 const DEFAULT_Q_SPREAD: [Real; 2] = [50.0, 100.0];
 
-/// A constant-velocity point: one pair per seed.
+/// A constant-velocity point: per seed, one job per configuration of the comparison.
 #[derive(Clone, Debug)]
 pub(super) struct CvCase {
     axis: String,
     velocity_mm_s: Real,
     seeds: Vec<u64>,
-    jobs: Vec<[usize; 2]>,
+    jobs: Vec<Vec<usize>>,
 }
 
+/// A sine: one job per configuration.
 #[derive(Clone, Debug)]
 pub(super) struct SineExp {
     axis: String,
     case: SineCase,
-    jobs: [usize; 2],
+    jobs: Vec<usize>,
     reversals_s: Vec<Real>,
 }
 
+/// A noise velocity: one job per configuration.
 #[derive(Clone, Debug)]
 pub(super) struct NoiseExp {
     axis: String,
     velocity_mm_s: Real,
     paper_omega0: Real,
-    jobs: [usize; 2],
+    jobs: Vec<usize>,
 }
 
 #[derive(Clone, Debug)]
@@ -214,6 +218,8 @@ pub(super) struct Builder<'a> {
     jobs: Vec<Job>,
     index: HashMap<String, usize>,
     stages: HashMap<Vec<String>, (Arc<StageConfig>, String)>,
+    /// Per controller type of the comparison: the override that installs it on every axis.
+    controllers: HashMap<String, Vec<String>>,
 }
 
 impl<'a> Builder<'a> {
@@ -225,6 +231,12 @@ impl<'a> Builder<'a> {
         axis: &'a str,
     ) -> Result<Self, Error> {
         let scale = options.duration_scale * if options.quick { 0.5 } else { 1.0 };
+        let mut controllers = HashMap::new();
+        for c in options.compare.iter().filter_map(|c| c.controller.as_ref()) {
+            if !controllers.contains_key(c) {
+                controllers.insert(c.clone(), super::compare::controller_overrides(base, c)?);
+            }
+        }
         Ok(Self {
             options,
             base,
@@ -236,6 +248,7 @@ impl<'a> Builder<'a> {
             jobs: Vec::new(),
             index: HashMap::new(),
             stages: HashMap::new(),
+            controllers,
         })
     }
 
@@ -243,13 +256,20 @@ impl<'a> Builder<'a> {
         self.jobs
     }
 
-    fn drive_overrides(&self, drive: Drive) -> Vec<String> {
-        self.base
+    /// The overrides of a configuration: its drive type on every axis, then its
+    /// controller's table (when it names one) on every axis.
+    fn drive_overrides(&self, drive: &Drive) -> Vec<String> {
+        let mut out: Vec<String> = self
+            .base
             .config
             .axes
             .iter()
-            .map(|a| format!("{}.drive.type={}", a.name, drive.as_str()))
-            .collect()
+            .map(|a| format!("{}.drive.type={}", a.name, drive.drive))
+            .collect();
+        if let Some(c) = drive.controller.as_ref().and_then(|c| self.controllers.get(c)) {
+            out.extend(c.iter().cloned());
+        }
+        out
     }
 
     /// The job for one run, shared with an identical one already planned.
@@ -268,7 +288,7 @@ impl<'a> Builder<'a> {
     ) -> Result<usize, Error> {
         let mut overrides = self.options.sets.clone();
         overrides.extend_from_slice(experiment_overrides);
-        overrides.extend(self.drive_overrides(drive));
+        overrides.extend(self.drive_overrides(&drive));
         let key = format!(
             "{}|{overrides:?}|{seed}|{trajectory:?}|{duration_s:e}|{settle_s:e}|{substep_cycles:?}",
             self.moving
@@ -323,7 +343,7 @@ impl<'a> Builder<'a> {
     ) -> Result<[usize; 2], Error> {
         let a = self.job(
             used_by,
-            Drive::SingleSource,
+            Drive::single_source(),
             experiment_overrides,
             seed,
             trajectory.clone(),
@@ -334,7 +354,7 @@ impl<'a> Builder<'a> {
         )?;
         let b = self.job(
             used_by,
-            Drive::Dsdf,
+            Drive::dsdf(),
             experiment_overrides,
             seed,
             trajectory,
@@ -344,6 +364,35 @@ impl<'a> Builder<'a> {
             keep_signal,
         )?;
         Ok([a, b])
+    }
+
+    /// One job per configuration of the comparison, in its order.
+    fn configurations(
+        &mut self,
+        used_by: &str,
+        seed: u64,
+        trajectory: Trajectory,
+        duration_s: Real,
+        settle_s: Real,
+        keep_signal: bool,
+    ) -> Result<Vec<usize>, Error> {
+        let compare = self.options.compare.clone();
+        compare
+            .into_iter()
+            .map(|c| {
+                self.job(
+                    used_by,
+                    c,
+                    &[],
+                    seed,
+                    trajectory.clone(),
+                    duration_s,
+                    settle_s,
+                    None,
+                    keep_signal,
+                )
+            })
+            .collect()
     }
 
     fn ramp(velocity_mm_s: Real) -> (Trajectory, Real) {
@@ -361,6 +410,14 @@ impl<'a> Builder<'a> {
         total_s.max(settle_s + 0.01)
     }
 
+    /// The trajectory, duration and settle time of constant-velocity point `index`.
+    fn cv_run(&self, index: usize) -> (Trajectory, Real, Real) {
+        let v = CV_VELOCITIES_MM_S[index];
+        let (traj, settle) = Self::ramp(v);
+        let duration = Self::duration(settle, CV_DURATION_FULL_S[index] * self.scale);
+        (traj, duration, settle)
+    }
+
     fn cv_pair(
         &mut self,
         used_by: &str,
@@ -368,9 +425,7 @@ impl<'a> Builder<'a> {
         seed: u64,
         index: usize,
     ) -> Result<[usize; 2], Error> {
-        let v = CV_VELOCITIES_MM_S[index];
-        let (traj, settle) = Self::ramp(v);
-        let duration = Self::duration(settle, CV_DURATION_FULL_S[index] * self.scale);
+        let (traj, duration, settle) = self.cv_run(index);
         self.pair(
             used_by, overrides, seed, traj, duration, settle, None, false,
         )
@@ -478,7 +533,15 @@ impl<'a> Builder<'a> {
             for (i, &velocity_mm_s) in CV_VELOCITIES_MM_S.iter().enumerate() {
                 let mut jobs = Vec::new();
                 for &s in &seeds {
-                    jobs.push(self.cv_pair("constant_velocity", &[], s, i)?);
+                    let (traj, duration, settle) = self.cv_run(i);
+                    jobs.push(self.configurations(
+                        "constant_velocity",
+                        s,
+                        traj,
+                        duration,
+                        settle,
+                        false,
+                    )?);
                 }
                 ex.cv.push(CvCase {
                     axis: moving.to_string(),
@@ -506,16 +569,8 @@ impl<'a> Builder<'a> {
                     SINE_SETTLE_S + REVERSAL_WINDOW_S,
                     duration - REVERSAL_WINDOW_S,
                 );
-                let jobs = self.pair(
-                    "sine",
-                    &[],
-                    seed,
-                    traj,
-                    duration,
-                    SINE_SETTLE_S,
-                    None,
-                    false,
-                )?;
+                let jobs =
+                    self.configurations("sine", seed, traj, duration, SINE_SETTLE_S, false)?;
                 ex.sine.push(SineExp {
                     axis: moving.to_string(),
                     case,
@@ -528,7 +583,7 @@ impl<'a> Builder<'a> {
             for (v, w0) in NOISE_VELOCITIES_MM_S.into_iter().zip(PAPER_OMEGA0_RAD_S) {
                 let (traj, settle) = Self::ramp(v);
                 let duration = Self::duration(settle, NOISE_DURATION_FULL_S * self.scale);
-                let jobs = self.pair("noise", &[], seed, traj, duration, settle, None, true)?;
+                let jobs = self.configurations("noise", seed, traj, duration, settle, true)?;
                 ex.noise.push(NoiseExp {
                     axis: moving.to_string(),
                     velocity_mm_s: v,
@@ -820,7 +875,7 @@ pub(super) fn axis_tag(plan: &Plan, axis: &str) -> String {
         format!("_{axis}")
     }
 }
-pub(super) fn force_figure(speed: &str, drive: Drive) -> String {
+pub(super) fn force_figure(speed: &str, drive: &Drive) -> String {
     format!("force_{speed}_{}.png", drive.as_str())
 }
 
@@ -832,7 +887,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
     for case in &ex.cv {
         let mut drives = Vec::new();
         let tag = axis_tag(plan, &case.axis);
-        for (k, d) in Drive::BOTH.iter().enumerate() {
+        for (k, d) in plan.options.compare.iter().enumerate() {
             let outs: Vec<&JobOutput> = case.jobs.iter().map(|p| &outputs[p[k]]).collect();
             let first = outs[0];
             let j = case.jobs[0][k];
@@ -843,12 +898,12 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 .iter()
                 .filter_map(|o| o.steady.stick_slip_rad_s)
                 .collect();
-            let paper = paper_constant_velocity(case.velocity_mm_s, *d);
-            let (target, verdict) = targets::constant_velocity_rule(*d, paper, mean_max);
+            let paper = paper_constant_velocity(case.velocity_mm_s, d);
+            let (target, verdict) = targets::constant_velocity_rule(d, paper, mean_max);
             cv_rows.push(ConstantVelocityRow {
                 axis: case.axis.clone(),
                 velocity_mm_s: case.velocity_mm_s,
-                drive: *d,
+                drive: d.clone(),
                 seeds: case.seeds.clone(),
                 max_abs_error_nm: mean_max,
                 max_abs_error_nm_min: max.iter().copied().fold(Real::INFINITY, Real::min),
@@ -872,7 +927,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 run: run_info(plan, &plan.jobs[j]),
             });
             drives.push(DriveTrace {
-                drive: *d,
+                drive: d.clone(),
                 trace: first.trace.clone(),
             });
         }
@@ -888,7 +943,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
     for s in &ex.sine {
         let mut drives = Vec::new();
         let tag = axis_tag(plan, &s.axis);
-        for (d, &j) in Drive::BOTH.iter().zip(&s.jobs) {
+        for (d, &j) in plan.options.compare.iter().zip(&s.jobs) {
             let out = &outputs[j];
             let (rev, n) = out.reversal.unwrap_or_default();
             sine_rows.push(SineRow {
@@ -896,7 +951,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 amplitude_mm: s.case.amplitude_mm,
                 frequency_hz: s.case.frequency_hz,
                 peak_velocity_mm_s: s.case.peak_velocity_mm_s(),
-                drive: *d,
+                drive: d.clone(),
                 reversal_error_nm: rev.max_abs_nm(),
                 reversal_rms_nm: rev.rms_nm(),
                 reversals: n,
@@ -907,7 +962,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 run: run_info(plan, &plan.jobs[j]),
             });
             drives.push(DriveTrace {
-                drive: *d,
+                drive: d.clone(),
                 trace: out.trace.clone(),
             });
         }
@@ -925,7 +980,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
     for n in &ex.noise {
         let mut drives = Vec::new();
         let tag = axis_tag(plan, &n.axis);
-        for (d, &j) in Drive::BOTH.iter().zip(&n.jobs) {
+        for (d, &j) in plan.options.compare.iter().zip(&n.jobs) {
             let out = &outputs[j];
             let forced = match (ex.eq15, out.steady.stick_slip_rad_s) {
                 (Some(p), Some(w0)) => Some(forced_amplitude(
@@ -941,7 +996,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
             noise_rows.push(NoiseRow {
                 axis: n.axis.clone(),
                 velocity_mm_s: n.velocity_mm_s,
-                drive: *d,
+                drive: d.clone(),
                 noise_level_db: out.summary.noise_level_db,
                 dominant_rad_s: out.summary.dominant_rad_s,
                 stick_slip_rad_s: out.steady.stick_slip_rad_s,
@@ -956,7 +1011,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 run: run_info(plan, &plan.jobs[j]),
             });
             let spectrum = amplitude_spectrum_db(&out.signal_m_s, out.servo_rate_hz);
-            drives.push((*d, out.signal_m_s.clone(), spectrum));
+            drives.push((d.clone(), out.signal_m_s.clone(), spectrum));
         }
         plots.noise.push(NoisePlot {
             axis: n.axis.clone(),
@@ -971,7 +1026,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
 
     let mut force_rows = Vec::new();
     for f in &ex.force {
-        for (d, &j) in Drive::BOTH.iter().zip(&f.jobs) {
+        for (d, &j) in Drive::paper_pair().iter().zip(&f.jobs) {
             let out = &outputs[j];
             let job = &plan.jobs[j];
             let period = 1.0 / job.stage().servo_rate_hz;
@@ -989,7 +1044,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
             force_rows.push(ForceRow {
                 velocity_mm_s: f.velocity_mm_s,
                 speed: f.speed.to_string(),
-                drive: *d,
+                drive: d.clone(),
                 start_s: t0,
                 cycles: FORCE_CYCLES,
                 substeps: frames.len(),
@@ -1012,7 +1067,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 })
                 .sum::<Real>()
                     / count,
-                figure: force_figure(f.speed, *d),
+                figure: force_figure(f.speed, d),
                 run: run_info(plan, job),
             });
             let axis_json = job
@@ -1030,8 +1085,8 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                     == Some("averaged"),
                 velocity_mm_s: f.velocity_mm_s,
                 speed: f.speed.to_string(),
-                drive: *d,
-                figure: force_figure(f.speed, *d),
+                drive: d.clone(),
+                figure: force_figure(f.speed, d),
                 servo_period_s: period,
                 frames,
             });
@@ -1079,6 +1134,11 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 .filter(|k| plan.options.runs(*k))
                 .collect(),
             sets: plan.options.sets.clone(),
+            compare: if plan.options.is_paper_pair() {
+                Vec::new()
+            } else {
+                plan.options.compare.clone()
+            },
             version: env!("CARGO_PKG_VERSION").to_string(),
             runs: plan.jobs.len(),
             servo_cycles: outputs

@@ -119,6 +119,9 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
     }
 
     agreement_section(&mut md, results);
+    if !results.meta.compare.is_empty() {
+        comparison_section(&mut md, results);
+    }
 
     if !results.constant_velocity.is_empty() {
         let _ = writeln!(md, "## Constant velocity (Figs. 18–23): the steady state\n");
@@ -399,6 +402,252 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
     md
 }
 
+/// The paper's bound on DSDF's constant-velocity error [nm] (abstract, Figs. 21–23: "less
+/// than 10 nm" from 0.001 to 1 mm/s): what "precise low-speed motion" means in the claims.
+const PAPER_PRECISION_NM: Real = 10.0;
+
+/// The `--compare` section: a column per configuration for the constant-velocity, sine and
+/// noise results, and what they show about the paper's claims, every sentence a comparison
+/// of two numbers in the tables.
+fn comparison_section(md: &mut String, results: &Results) {
+    let configs = &results.meta.compare;
+    let _ = writeln!(md, "## Comparison of configurations
+");
+    let _ = writeln!(
+        md,
+        "Configurations (`--compare`): {}. Every run of a configuration is the stage as given with only \
+         `<axis>.drive.type=DRIVE` and, for `DRIVE+CONTROLLER`, the axis' controller table replaced \
+         (for `lugre_compensated`: the stage's fitted PID core kept as its `feedback`, the observer sized \
+         from the axis' friction law; the exact table is in each row's `run.overrides`).\n",
+        configs
+            .iter()
+            .map(|c| format!("`{c}` ({})", c.label()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let header = |first: &str| {
+        let mut h = format!("| {first} |");
+        let mut rule = String::from("|---|");
+        for c in configs {
+            let _ = write!(h, " {} |", c.label());
+            rule.push_str("---|");
+        }
+        format!("{h}\n{rule}")
+    };
+    let dsdf = Drive::dsdf();
+    let mut findings: Vec<String> = Vec::new();
+
+    // Constant velocity: steady max error (rms).
+    let mut cv_keys: Vec<(String, Real)> = Vec::new();
+    for r in &results.constant_velocity {
+        if !cv_keys.iter().any(|(a, v)| *a == r.axis && *v == r.velocity_mm_s) {
+            cv_keys.push((r.axis.clone(), r.velocity_mm_s));
+        }
+    }
+    if !cv_keys.is_empty() {
+        let _ = writeln!(
+            md,
+            "Constant velocity, steady state: max |error| nm (rms nm), mean over the seeds.\n\n{}",
+            header("axis, mm/s")
+        );
+        for (axis, v) in &cv_keys {
+            let rows: Vec<_> = configs
+                .iter()
+                .map(|c| {
+                    results
+                        .constant_velocity
+                        .iter()
+                        .find(|r| r.axis == *axis && r.velocity_mm_s == *v && r.drive == *c)
+                })
+                .collect();
+            let mut line = format!("| {axis}, {} |", num(*v));
+            for r in &rows {
+                match r {
+                    Some(r) => {
+                        let _ = write!(line, " {:.1} ({:.1}) |", r.max_abs_error_nm, r.rms_error_nm);
+                    }
+                    None => line.push_str(" — |"),
+                }
+            }
+            let _ = writeln!(md, "{line}");
+            let present: Vec<_> = rows.iter().flatten().collect();
+            if let Some(best) = present
+                .iter()
+                .min_by(|a, b| a.max_abs_error_nm.total_cmp(&b.max_abs_error_nm))
+            {
+                findings.push(format!(
+                    "{} mm/s ({axis}): smallest steady max error {} ({:.1} nm).",
+                    num(*v),
+                    best.drive.label(),
+                    best.max_abs_error_nm
+                ));
+            }
+            let d = present.iter().find(|r| r.drive == dsdf);
+            for r in &present {
+                if r.drive.is_dsdf() {
+                    continue;
+                }
+                if let Some(d) = d {
+                    let claim = if r.max_abs_error_nm <= d.max_abs_error_nm {
+                        "**not borne out** (the paper: DSDF beats the conventional methods)"
+                    } else {
+                        "borne out (DSDF smaller)"
+                    };
+                    findings.push(format!(
+                        "{} mm/s: {} {:.1} nm against DSDF {:.1} nm: {claim}.",
+                        num(*v),
+                        r.drive.label(),
+                        r.max_abs_error_nm,
+                        d.max_abs_error_nm
+                    ));
+                }
+                if r.drive.controller.is_some() {
+                    let plain = Drive::drive(&r.drive.drive);
+                    if let Some(p) = present.iter().find(|x| x.drive == plain) {
+                        findings.push(format!(
+                            "{} mm/s: {} {:.1} nm against {} with the stage's controller {:.1} nm: the controller {} the steady max error (×{:.2}).",
+                            num(*v),
+                            r.drive.label(),
+                            r.max_abs_error_nm,
+                            p.drive.label(),
+                            p.max_abs_error_nm,
+                            if r.max_abs_error_nm < p.max_abs_error_nm { "lowers" } else { "does not lower" },
+                            if p.max_abs_error_nm > 0.0 { r.max_abs_error_nm / p.max_abs_error_nm } else { Real::NAN }
+                        ));
+                    }
+                    let precise = r.max_abs_error_nm < PAPER_PRECISION_NM;
+                    findings.push(format!(
+                        "{} mm/s: the paper says model-based control cannot reach precise low-speed motion; {} reaches {:.1} nm, {} the {} nm DSDF bound: {}.",
+                        num(*v),
+                        r.drive.label(),
+                        r.max_abs_error_nm,
+                        if precise { "inside" } else { "outside" },
+                        num(PAPER_PRECISION_NM),
+                        if precise { "**not borne out**" } else { "borne out" }
+                    ));
+                }
+            }
+        }
+        md.push('\n');
+    }
+
+    // Sines: the reversal error.
+    let mut sine_keys: Vec<(String, Real)> = Vec::new();
+    for r in &results.sine {
+        if !sine_keys.iter().any(|(a, v)| *a == r.axis && *v == r.amplitude_mm) {
+            sine_keys.push((r.axis.clone(), r.amplitude_mm));
+        }
+    }
+    if !sine_keys.is_empty() {
+        let _ = writeln!(
+            md,
+            "Sines: max |error| within ±{} ms of a reversal nm (max |error| over the run nm).\n\n{}",
+            num(REVERSAL_WINDOW_S * 1e3),
+            header("axis, amplitude mm")
+        );
+        for (axis, a) in &sine_keys {
+            let rows: Vec<_> = configs
+                .iter()
+                .map(|c| {
+                    results
+                        .sine
+                        .iter()
+                        .find(|r| r.axis == *axis && r.amplitude_mm == *a && r.drive == *c)
+                })
+                .collect();
+            let mut line = format!("| {axis}, {} |", num(*a));
+            for r in &rows {
+                match r {
+                    Some(r) => {
+                        let _ = write!(line, " {:.1} ({:.1}) |", r.reversal_error_nm, r.max_abs_error_nm);
+                    }
+                    None => line.push_str(" — |"),
+                }
+            }
+            let _ = writeln!(md, "{line}");
+            let present: Vec<_> = rows.iter().flatten().collect();
+            if let Some(d) = present.iter().find(|r| r.drive == dsdf) {
+                for r in present.iter().filter(|r| !r.drive.is_dsdf()) {
+                    findings.push(format!(
+                        "sine {} mm: reversal error {} {:.1} nm against DSDF {:.1} nm: {}.",
+                        num(*a),
+                        r.drive.label(),
+                        r.reversal_error_nm,
+                        d.reversal_error_nm,
+                        if r.reversal_error_nm <= d.reversal_error_nm {
+                            "**not borne out** (the paper: DSDF reverses with the smaller error)"
+                        } else {
+                            "borne out (DSDF smaller)"
+                        }
+                    ));
+                }
+            }
+        }
+        md.push('\n');
+    }
+
+    // Noise: the A-weighted level.
+    let mut noise_keys: Vec<(String, Real)> = Vec::new();
+    for r in &results.noise {
+        if !noise_keys.iter().any(|(a, v)| *a == r.axis && *v == r.velocity_mm_s) {
+            noise_keys.push((r.axis.clone(), r.velocity_mm_s));
+        }
+    }
+    if !noise_keys.is_empty() {
+        let _ = writeln!(
+            md,
+            "Noise: A-weighted vibrator tip velocity level dB re 1 nm/s (steady ω0 rad/s, — without stick-slip).\n\n{}",
+            header("axis, mm/s")
+        );
+        for (axis, v) in &noise_keys {
+            let rows: Vec<_> = configs
+                .iter()
+                .map(|c| {
+                    results
+                        .noise
+                        .iter()
+                        .find(|r| r.axis == *axis && r.velocity_mm_s == *v && r.drive == *c)
+                })
+                .collect();
+            let mut line = format!("| {axis}, {} |", num(*v));
+            for r in &rows {
+                match r {
+                    Some(r) => {
+                        let _ = write!(line, " {:.1} ({}) |", r.noise_level_db, opt(r.stick_slip_rad_s, 0));
+                    }
+                    None => line.push_str(" — |"),
+                }
+            }
+            let _ = writeln!(md, "{line}");
+            let present: Vec<_> = rows.iter().flatten().collect();
+            if let Some(d) = present.iter().find(|r| r.drive == dsdf) {
+                for r in present.iter().filter(|r| !r.drive.is_dsdf()) {
+                    findings.push(format!(
+                        "noise {} mm/s: {} {:.1} dB against DSDF {:.1} dB: {}.",
+                        num(*v),
+                        r.drive.label(),
+                        r.noise_level_db,
+                        d.noise_level_db,
+                        if r.noise_level_db <= d.noise_level_db {
+                            "**not borne out** (the paper: the conventional drives stay noisy, DSDF is quiet)"
+                        } else {
+                            "borne out (DSDF quieter)"
+                        }
+                    ));
+                }
+            }
+        }
+        md.push('\n');
+    }
+    if !findings.is_empty() {
+        let _ = writeln!(md, "What the comparison shows (each line two numbers of the tables above):\n");
+        for f in &findings {
+            let _ = writeln!(md, "- {f}");
+        }
+        md.push('\n');
+    }
+}
+
 fn agreement_section(md: &mut String, results: &Results) {
     let _ = writeln!(md, "## What agrees and what does not\n");
     let (pass, fail): (Vec<_>, Vec<_>) = results.targets.iter().partition(|t| t.pass);
@@ -450,7 +699,7 @@ fn agreement_section(md: &mut String, results: &Results) {
     for r in results
         .noise
         .iter()
-        .filter(|r| r.drive == Drive::SingleSource)
+        .filter(|r| r.drive == Drive::single_source())
     {
         if let (Some(w), Some(p)) = (r.dominant_rad_s, r.paper_dominant_rad_s) {
             notes.push(format!(

@@ -87,7 +87,7 @@ pub fn at_least_times(a: Real, b: Real, factor: Real) -> bool {
 
 /// The rule of one constant-velocity row and its verdict on `max_abs_error_nm`.
 pub fn constant_velocity_rule(
-    drive: Drive,
+    drive: &Drive,
     paper: Option<(Real, &str)>,
     max_abs_error_nm: Real,
 ) -> (String, Verdict) {
@@ -223,7 +223,7 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
         v
     };
     for &v in &velocities {
-        if let Some(r) = cv(v, Drive::Dsdf) {
+        if let Some(r) = cv(v, Drive::dsdf()) {
             out.push(target(
                 axis,
                 Role::Predicted,
@@ -237,11 +237,11 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
         }
     }
     for &v in &velocities {
-        if let Some(r) = cv(v, Drive::SingleSource)
+        if let Some(r) = cv(v, Drive::single_source())
             && let (Some(p), Some(rel)) = (r.paper_nm, r.paper_relation.as_deref())
         {
             let (rule, verdict) =
-                constant_velocity_rule(Drive::SingleSource, Some((p, rel)), r.max_abs_error_nm);
+                constant_velocity_rule(&Drive::single_source(), Some((p, rel)), r.max_abs_error_nm);
             out.push(target(
                 axis,
                 Role::Fitted,
@@ -258,7 +258,7 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
         }
     }
     for v in [0.025, 0.1] {
-        if let (Some(s), Some(d)) = (cv(v, Drive::SingleSource), cv(v, Drive::Dsdf)) {
+        if let (Some(s), Some(d)) = (cv(v, Drive::single_source()), cv(v, Drive::dsdf())) {
             let mut n = numbers(&[
                 ("single_source_max_abs_error_nm", s.max_abs_error_nm),
                 ("dsdf_max_abs_error_nm", d.max_abs_error_nm),
@@ -301,7 +301,7 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
                 .iter()
                 .find(|r| r.axis == axis && r.amplitude_mm == a && r.drive == d)
         };
-        if let (Some(s), Some(d)) = (row(Drive::SingleSource), row(Drive::Dsdf))
+        if let (Some(s), Some(d)) = (row(Drive::single_source()), row(Drive::dsdf()))
             && s.reversals > 0
             && d.reversals > 0
         {
@@ -348,7 +348,7 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
     };
     // ω0 first: fitted.
     for &v in &noise_v {
-        if let Some(s) = noise_row(v, Drive::SingleSource)
+        if let Some(s) = noise_row(v, Drive::single_source())
             && let Some(p) = s.paper_dominant_rad_s
         {
             let w = s.stick_slip_rad_s.unwrap_or(0.0);
@@ -382,7 +382,7 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
     }
     for v in noise_v {
         let row = |d: Drive| noise_row(v, d);
-        if let (Some(s), Some(d)) = (row(Drive::SingleSource), row(Drive::Dsdf)) {
+        if let (Some(s), Some(d)) = (row(Drive::single_source()), row(Drive::dsdf())) {
             let diff = s.noise_level_db - d.noise_level_db;
             out.push(target(
                 axis,

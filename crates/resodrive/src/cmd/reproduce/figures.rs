@@ -34,10 +34,28 @@ const SINGLE: RGBColor = RGBColor(200, 60, 40);
 const DSDF: RGBColor = RGBColor(30, 90, 200);
 const COMMAND: RGBColor = RGBColor(60, 60, 60);
 
-fn color(d: Drive) -> RGBColor {
-    match d {
-        Drive::SingleSource => SINGLE,
-        Drive::Dsdf => DSDF,
+/// Colours of further `--compare` configurations (green, orange, purple, teal, brown).
+const OTHERS: [RGBColor; 5] = [
+    RGBColor(40, 150, 60),
+    RGBColor(230, 140, 20),
+    RGBColor(130, 60, 170),
+    RGBColor(20, 150, 150),
+    RGBColor(140, 90, 40),
+];
+
+/// The paper's pair keeps its colours; any other configuration gets one of [`OTHERS`] chosen
+/// by its name (so a configuration has the same colour in every figure and run).
+fn color(d: &Drive) -> RGBColor {
+    if d.is_single_source() {
+        SINGLE
+    } else if d.is_dsdf() {
+        DSDF
+    } else {
+        let h = d
+            .as_str()
+            .bytes()
+            .fold(0usize, |h, b| h.wrapping_mul(31).wrapping_add(usize::from(b)));
+        OTHERS[h % OTHERS.len()]
     }
 }
 
@@ -177,7 +195,7 @@ where
         .label_style((FAMILY, 14))
         .draw()?;
     for d in drives {
-        let c = color(d.drive);
+        let c = color(&d.drive);
         let tr = &d.trace;
         let idx: Vec<usize> = (0..tr.t_s.len())
             .filter(|&i| tr.t_s[i] >= t0 && tr.t_s[i] <= t1)
@@ -247,7 +265,7 @@ where
     let command = sel(&first.trace.t_s, &first.trace.command_m);
     let series: Vec<(Drive, Vec<(Real, Real)>)> = drives
         .iter()
-        .map(|d| (d.drive, sel(&d.trace.t_s, &d.trace.position_m)))
+        .map(|d| (d.drive.clone(), sel(&d.trace.t_s, &d.trace.position_m)))
         .collect();
     let (lo, hi) = range(
         command
@@ -272,7 +290,7 @@ where
         .label("command")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], COMMAND.stroke_width(3)));
     for (d, pts) in series {
-        let c = color(d);
+        let c = color(&d);
         chart
             .draw_series(LineSeries::new(pts, c.stroke_width(1)))?
             .label(d.label())
@@ -396,7 +414,7 @@ where
         .label_style((FAMILY, 14))
         .draw()?;
     for (d, _, s) in &p.drives {
-        let c = color(*d);
+        let c = color(d);
         chart
             .draw_series(LineSeries::new(
                 s.frequency_hz
@@ -552,7 +570,7 @@ where
         t.iter()
             .copied()
             .zip(p.frames.iter().map(|f| f.acceleration_m_s2)),
-        color(p.drive),
+        color(&p.drive),
     ))?;
     chart.draw_series(std::iter::once(PathElement::new(
         vec![(boundary, alo), (boundary, ahi)],
