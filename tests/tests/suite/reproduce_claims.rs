@@ -556,14 +556,14 @@ fn constant_velocity_rows_are_steady_state_means_over_the_seeds() {
     }
     // The sensitivity baseline is the first seed's constant-velocity run.
     for s in r.results.sensitivity.iter().filter(|s| s.baseline) {
-        let cv = |d| {
+        let cv = |d: reproduce::Drive| {
             r.results
                 .constant_velocity
                 .iter()
                 .find(|c| c.velocity_mm_s == s.velocity_mm_s && c.drive == d)
                 .expect("cv row")
         };
-        let single = cv(reproduce::Drive::SingleSource);
+        let single = cv(reproduce::Drive::single_source());
         assert!(
             single.max_abs_error_nm_min <= s.single_source_max_abs_error_nm
                 && s.single_source_max_abs_error_nm <= single.max_abs_error_nm_max
