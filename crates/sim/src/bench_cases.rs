@@ -51,6 +51,27 @@ pub fn case_stage(file: &Path, law: &str, drive: &str) -> Result<StageConfig, Er
     Ok(load_stage(file, &sets)?.config)
 }
 
+/// The case of the friction-compensating controller: the LuGre/DSDF single axis with its
+/// controller wrapped as `reproduce --compare dsdf+lugre_compensated` wraps it (the fitted
+/// core kept, the observer sized from the axis' LuGre law).
+pub const COMPENSATED_CASE: &str = "single_axis/lugre/dsdf+lugre_compensated";
+
+/// [`case_stage`] of `law` and `drive` with every axis' controller replaced by a
+/// `lugre_compensated` one around it ([`crate::reproduce::compare::controller_overrides`]).
+pub fn compensated_case_stage(file: &Path, law: &str, drive: &str) -> Result<StageConfig, Error> {
+    let plain = load_stage(file, &[])?.config;
+    let mut sets = Vec::new();
+    for (i, axis) in plain.axes.iter().enumerate() {
+        sets.extend(overrides(&axis.name, law, drive, plain.carried_mass_kg(i)));
+    }
+    let cased = load_stage(file, &sets)?;
+    sets.extend(crate::reproduce::compare::controller_overrides(
+        &cased,
+        crate::reproduce::LUGRE_COMPENSATED,
+    )?);
+    Ok(load_stage(file, &sets)?.config)
+}
+
 /// A ramp at `velocity_m_s` [m/s] from 0 with a 0.1 m/s² start.
 pub fn ramp(velocity_m_s: Real) -> Trajectory {
     Trajectory::Ramp {

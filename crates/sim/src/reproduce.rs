@@ -159,8 +159,7 @@ impl Configuration {
         };
         let valid = |s: &str| {
             !s.is_empty()
-                && s
-                    .chars()
+                && s.chars()
                     .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
         };
         if !valid(drive) || controller.is_some_and(|c| !valid(c)) {

@@ -161,3 +161,24 @@ fn the_matched_observer_lowers_the_plain_pids_tracking_error() {
         );
     }
 }
+
+#[test]
+fn no_servo_step_of_the_compensated_case_allocates() {
+    use crate::alloc_support;
+    use resodrive::sim::bench_cases::{compensated_case_stage, ramp};
+    use resodrive::sim::engine::Engine;
+    alloc_support::assert_counting();
+    resodrive::link_plugins();
+    let stage = compensated_case_stage(&common::piline_stage(), "lugre", "dsdf")
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(controller_json(&stage)["type"], "lugre_compensated");
+    for velocity in [1e-6, 1e-3] {
+        let mut engine = Engine::without_stack(&stage, vec![ramp(velocity)], 1);
+        for _ in 0..200 {
+            engine.step(&mut ());
+        }
+        let n = alloc_support::count(&mut engine, &mut (), 2000);
+        assert_eq!(n, 0, "at {velocity} m/s: {n} allocations");
+        assert!(engine.axes()[0].state.position_m != 0.0);
+    }
+}

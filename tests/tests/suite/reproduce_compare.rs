@@ -6,7 +6,9 @@
 use crate::common;
 
 use resodrive::core::Real;
-use resodrive::sim::reproduce::{self, Configuration, ExperimentKind, Options, Reproduction, report};
+use resodrive::sim::reproduce::{
+    self, Configuration, ExperimentKind, Options, Reproduction, report,
+};
 use resodrive::sim::stage::load_stage;
 use serde_json::Value;
 use std::sync::OnceLock;
@@ -49,7 +51,10 @@ fn configuration_names_round_trip() {
         assert_eq!(c.as_str(), text);
         let json = serde_json::to_string(&c).expect("serializes");
         assert_eq!(json, format!("\"{text}\""));
-        assert_eq!(serde_json::from_str::<Configuration>(&json).expect("reads"), c);
+        assert_eq!(
+            serde_json::from_str::<Configuration>(&json).expect("reads"),
+            c
+        );
     }
     for bad in ["", "+pid", "dsdf+", "a b", "dsdf+pid+pid"] {
         assert!(Configuration::parse(bad).is_err(), "`{bad}` accepted");
@@ -110,8 +115,14 @@ fn a_configuration_changes_only_the_named_tables() {
             .map(|g| serde_json::from_value(g["run"]["overrides"].clone()).expect("list"))
             .collect();
         let stages: Vec<_> = overrides.iter().map(|o| strip(o)).collect();
-        assert_eq!(stages[0].0, stages[1].0, "single-source and DSDF differ beyond drive");
-        assert_eq!(stages[0].0, stages[2].0, "the compensated run differs beyond drive and controller");
+        assert_eq!(
+            stages[0].0, stages[1].0,
+            "single-source and DSDF differ beyond drive"
+        );
+        assert_eq!(
+            stages[0].0, stages[2].0,
+            "the compensated run differs beyond drive and controller"
+        );
         assert_eq!(stages[0].1["drive"]["type"], "single_source");
         assert_eq!(stages[1].1["drive"]["type"], "dsdf");
         assert_eq!(stages[2].1["drive"]["type"], "single_source");
@@ -131,7 +142,10 @@ fn a_configuration_changes_only_the_named_tables() {
                 .map(|f| f.value)
                 .expect("figure")
         };
-        assert_eq!(c["observer"]["static_friction_n"], figure("breakaway_force_n"));
+        assert_eq!(
+            c["observer"]["static_friction_n"],
+            figure("breakaway_force_n")
+        );
         let per_effort = c["force_per_effort_n"].as_f64().expect("number");
         assert!(
             (per_effort - figure("breakaway_force_n") / figure("breakaway_effort")).abs()

@@ -2,8 +2,10 @@
 //! and stage (docs/performance.md).
 //!
 //! Cases: `single_axis/<law>/<drive>` (`stages/piline-single-axis.toml` with `--set`
-//! overrides, law ∈ coulomb, stribeck, lugre; drive ∈ single_source, dsdf) and
-//! `xy_stage/lugre/dsdf` (`stages/u781-xy.toml`, both axes). Each case runs the stage-file
+//! overrides, law ∈ coulomb, stribeck, lugre; drive ∈ single_source, dsdf),
+//! `single_axis/lugre/dsdf+lugre_compensated` (the same LuGre/DSDF axis with its controller
+//! wrapped in the LuGre friction observer: its cost over `single_axis/lugre/dsdf` is the
+//! observer's) and `xy_stage/lugre/dsdf` (`stages/u781-xy.toml`, both axes). Each case runs the stage-file
 //! path ([`Engine`]) from rest, `--repetitions` times for `--seconds`/repetitions of wall
 //! time each; the figures are the medians. The XY stage runs with its rigid stack
 //! ([`Engine::new`]); a lone horizontal axis without it ([`Engine::without_stack`]: its
@@ -17,7 +19,9 @@
 use resodrive::core::{Error, Real};
 use resodrive::friction::{Coulomb, FrictionLaw, LuGre};
 use resodrive::sim::batch::{MonoAxis, concrete, run_batch, with_threads};
-use resodrive::sim::bench_cases::{DRIVES, LAWS, case_stage, case_trajectories};
+use resodrive::sim::bench_cases::{
+    COMPENSATED_CASE, DRIVES, LAWS, case_stage, case_trajectories, compensated_case_stage,
+};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::experiment::RunSpec;
 use resodrive::sim::stage::StageConfig;
@@ -358,6 +362,22 @@ pub fn run(args: Args) -> Result<(), Error> {
             ));
             cases.push(c);
         }
+    }
+    if wanted(COMPENSATED_CASE) {
+        let stage = compensated_case_stage(&single, "lugre", "dsdf")?;
+        let traj = case_trajectories(&stage, velocity);
+        let r = rate(
+            reps,
+            each,
+            || Engine::without_stack(&stage, traj.clone(), 0),
+            |e| e.step(&mut ()),
+        );
+        let c = case_result(COMPENSATED_CASE.into(), &stage, r);
+        say(format!(
+            "  {:<32} {:>10.0} steps/s {:>7.1}× real time {:>7.2} ns/substep",
+            c.name, c.servo_steps_per_s, c.realtime_factor, c.ns_per_substep
+        ));
+        cases.push(c);
     }
     if wanted("xy_stage/lugre/dsdf") {
         let stage = case_stage(&xy, "lugre", "dsdf")?;

@@ -266,7 +266,11 @@ impl<'a> Builder<'a> {
             .iter()
             .map(|a| format!("{}.drive.type={}", a.name, drive.drive))
             .collect();
-        if let Some(c) = drive.controller.as_ref().and_then(|c| self.controllers.get(c)) {
+        if let Some(c) = drive
+            .controller
+            .as_ref()
+            .and_then(|c| self.controllers.get(c))
+        {
             out.extend(c.iter().cloned());
         }
         out

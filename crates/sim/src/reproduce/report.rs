@@ -411,8 +411,11 @@ const PAPER_PRECISION_NM: Real = 10.0;
 /// of two numbers in the tables.
 fn comparison_section(md: &mut String, results: &Results) {
     let configs = &results.meta.compare;
-    let _ = writeln!(md, "## Comparison of configurations
-");
+    let _ = writeln!(
+        md,
+        "## Comparison of configurations
+"
+    );
     let _ = writeln!(
         md,
         "Configurations (`--compare`): {}. Every run of a configuration is the stage as given with only \
@@ -440,7 +443,10 @@ fn comparison_section(md: &mut String, results: &Results) {
     // Constant velocity: steady max error (rms).
     let mut cv_keys: Vec<(String, Real)> = Vec::new();
     for r in &results.constant_velocity {
-        if !cv_keys.iter().any(|(a, v)| *a == r.axis && *v == r.velocity_mm_s) {
+        if !cv_keys
+            .iter()
+            .any(|(a, v)| *a == r.axis && *v == r.velocity_mm_s)
+        {
             cv_keys.push((r.axis.clone(), r.velocity_mm_s));
         }
     }
@@ -464,7 +470,8 @@ fn comparison_section(md: &mut String, results: &Results) {
             for r in &rows {
                 match r {
                     Some(r) => {
-                        let _ = write!(line, " {:.1} ({:.1}) |", r.max_abs_error_nm, r.rms_error_nm);
+                        let _ =
+                            write!(line, " {:.1} ({:.1}) |", r.max_abs_error_nm, r.rms_error_nm);
                     }
                     None => line.push_str(" — |"),
                 }
@@ -534,7 +541,10 @@ fn comparison_section(md: &mut String, results: &Results) {
     // Sines: the reversal error.
     let mut sine_keys: Vec<(String, Real)> = Vec::new();
     for r in &results.sine {
-        if !sine_keys.iter().any(|(a, v)| *a == r.axis && *v == r.amplitude_mm) {
+        if !sine_keys
+            .iter()
+            .any(|(a, v)| *a == r.axis && *v == r.amplitude_mm)
+        {
             sine_keys.push((r.axis.clone(), r.amplitude_mm));
         }
     }
@@ -558,14 +568,22 @@ fn comparison_section(md: &mut String, results: &Results) {
             let mut line = format!("| {axis}, {} |", num(*a));
             for r in &rows {
                 match r {
+                    Some(r) if r.reversals > 0 => {
+                        let _ = write!(
+                            line,
+                            " {:.1} ({:.1}) |",
+                            r.reversal_error_nm, r.max_abs_error_nm
+                        );
+                    }
                     Some(r) => {
-                        let _ = write!(line, " {:.1} ({:.1}) |", r.reversal_error_nm, r.max_abs_error_nm);
+                        let _ = write!(line, " no reversal ({:.1}) |", r.max_abs_error_nm);
                     }
                     None => line.push_str(" — |"),
                 }
             }
             let _ = writeln!(md, "{line}");
-            let present: Vec<_> = rows.iter().flatten().collect();
+            // A sine without a counted reversal has no reversal error to compare.
+            let present: Vec<_> = rows.iter().flatten().filter(|r| r.reversals > 0).collect();
             if let Some(d) = present.iter().find(|r| r.drive == dsdf) {
                 for r in present.iter().filter(|r| !r.drive.is_dsdf()) {
                     findings.push(format!(
@@ -589,7 +607,10 @@ fn comparison_section(md: &mut String, results: &Results) {
     // Noise: the A-weighted level.
     let mut noise_keys: Vec<(String, Real)> = Vec::new();
     for r in &results.noise {
-        if !noise_keys.iter().any(|(a, v)| *a == r.axis && *v == r.velocity_mm_s) {
+        if !noise_keys
+            .iter()
+            .any(|(a, v)| *a == r.axis && *v == r.velocity_mm_s)
+        {
             noise_keys.push((r.axis.clone(), r.velocity_mm_s));
         }
     }
@@ -613,7 +634,12 @@ fn comparison_section(md: &mut String, results: &Results) {
             for r in &rows {
                 match r {
                     Some(r) => {
-                        let _ = write!(line, " {:.1} ({}) |", r.noise_level_db, opt(r.stick_slip_rad_s, 0));
+                        let _ = write!(
+                            line,
+                            " {:.1} ({}) |",
+                            r.noise_level_db,
+                            opt(r.stick_slip_rad_s, 0)
+                        );
                     }
                     None => line.push_str(" — |"),
                 }
@@ -640,7 +666,10 @@ fn comparison_section(md: &mut String, results: &Results) {
         md.push('\n');
     }
     if !findings.is_empty() {
-        let _ = writeln!(md, "What the comparison shows (each line two numbers of the tables above):\n");
+        let _ = writeln!(
+            md,
+            "What the comparison shows (each line two numbers of the tables above):\n"
+        );
         for f in &findings {
             let _ = writeln!(md, "- {f}");
         }

@@ -51,10 +51,9 @@ fn color(d: &Drive) -> RGBColor {
     } else if d.is_dsdf() {
         DSDF
     } else {
-        let h = d
-            .as_str()
-            .bytes()
-            .fold(0usize, |h, b| h.wrapping_mul(31).wrapping_add(usize::from(b)));
+        let h = d.as_str().bytes().fold(0usize, |h, b| {
+            h.wrapping_mul(31).wrapping_add(usize::from(b))
+        });
         OTHERS[h % OTHERS.len()]
     }
 }
