@@ -25,8 +25,7 @@ const SETTLE_S: Real = 0.1;
 
 fn main() -> Result<(), Error> {
     resodrive::link_plugins();
-    let file =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("stages/piline-lugre-compensated.toml");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("stages/piline-lugre-compensated.toml");
     println!(
         "sine {} mm at {FREQUENCY_HZ} Hz for {DURATION_S} s (statistics after {SETTLE_S} s)\n",
         AMPLITUDE_M * 1e3

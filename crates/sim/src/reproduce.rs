@@ -11,6 +11,9 @@
 //!    sensitivity baseline *is* the constant-velocity run at the same speed). The two runs
 //!    of a pair differ in exactly one override, `<axis>.drive.type=single_source` or
 //!    `=dsdf`, applied to every axis after the user's `--set`s and the experiment's own.
+//!    The constant-velocity, sine and noise experiments run one job per [`Configuration`]
+//!    of [`Options::compare`] (default the same pair); a configuration's runs add its
+//!    drive's override and, for `DRIVE+CONTROLLER`, its controller's table ([`compare`]).
 //! 2. [`execute`] runs the plan's independent runs in parallel (rayon; the results keep the
 //!    plan's order, so the outcome does not depend on scheduling), each one
 //!    [`crate::experiment::run`], and reduces each run to its figures of merit and the
@@ -278,7 +281,7 @@ pub struct Job {
     pub used_by: Vec<String>,
     /// The moving axis (the others hold position at 0).
     pub axis: String,
-    /// The drive of every axis.
+    /// The configuration (drive, and controller if replaced) of every axis.
     pub drive: Drive,
     /// Every override applied, in order: the user's, the experiment's, then the drive's.
     pub overrides: Vec<String>,
