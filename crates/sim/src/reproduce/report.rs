@@ -93,6 +93,14 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
          when the type changes). Each row's `run.stage_fingerprint` in `results.json` is a hash of the \
          loaded stage without its drive tables: equal within a pair.\n"
     );
+    if !m.compare.is_empty() {
+        let _ = writeln!(
+            md,
+            "With `--compare`, the constant-velocity, sine and noise tables hold a row per configuration; \
+             a `DRIVE+CONTROLLER` configuration also replaces the controller table (section \
+             \"Comparison of configurations\"). The force waveforms and the sensitivity spread run the pair.\n"
+        );
+    }
 
     // The table against the paper.
     let _ = writeln!(md, "## Paper against simulation\n");
