@@ -43,7 +43,7 @@ use std::f64::consts::TAU;
 pub fn link() {}
 
 /// The PID core: a `pid` or `adaptive_pid` table, with its own `type` key.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "type")]
 pub enum Feedback {
     /// The plain PID (`type = "pid"`).
@@ -97,7 +97,9 @@ impl Feedback {
 }
 
 /// Which velocity drives the observer.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum VelocitySource {
     /// The encoder's backward difference, optionally low-pass filtered (Canudas de Wit 1995's
@@ -110,7 +112,7 @@ pub enum VelocitySource {
 
 /// The observer's LuGre parameters, in force units (the controller does not know the
 /// normal load): its own, deliberately allowed to differ from the plant's.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ObserverParams {
     /// Static (breakaway) friction level F_s [N], ≥ F_c.
@@ -243,7 +245,7 @@ impl FrictionObserver {
 /// observer = { static_friction_n = 4.6, coulomb_friction_n = 3.3, sigma0_n_per_m = 1e7,
 ///              sigma1_n_s_per_m = 3.5e3, stribeck_velocity_m_s = 1e-3 }
 /// ```
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LugreCompensated {
     /// The PID core (`pid` or `adaptive_pid` table).
@@ -326,6 +328,8 @@ impl LugreCompensated {
         s.velocity_m_s
     }
 }
+
+resodrive_core::register_plugin_schema!("controller", "lugre_compensated", LugreCompensated);
 
 #[typetag::serde(name = "lugre_compensated")]
 impl Controller for LugreCompensated {
