@@ -139,10 +139,17 @@ impl WaveShape {
 /// What a drive scheme applies to the motor during one servo cycle (zero-order hold):
 /// a set of tones, the shape they follow and the driven electrode. Fixed capacity, `Copy`,
 /// never allocates.
+///
+/// Every tone is applied through one electrode: [`Waveform::electrode`] unless the tone was
+/// added with [`Waveform::push_on`], which names its own. A waveform whose tones use both
+/// electrodes at once ([`Waveform::drives_both_electrodes`], e.g. a two-source drive) is
+/// only for motors that say they read that (`MotorModel::accepts_both_electrodes`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Waveform {
     tones: [Tone; MAX_TONES],
     len: usize,
+    /// Per tone: the electrode it names, or `None` for [`Waveform::electrode`].
+    tone_electrodes: [Option<Electrode>; MAX_TONES],
     /// The driven electrode (sign of the tangential push).
     pub electrode: Electrode,
     /// The periodic shape of every tone ([`WaveShape::Sine`] unless a drive says otherwise).
@@ -168,6 +175,7 @@ impl Waveform {
         Self {
             tones: [Self::NO_TONE; MAX_TONES],
             len: 0,
+            tone_electrodes: [None; MAX_TONES],
             electrode: Electrode::Forward,
             shape: WaveShape::Sine,
         }
@@ -182,8 +190,41 @@ impl Waveform {
         );
         if self.len < MAX_TONES {
             self.tones[self.len] = tone;
+            self.tone_electrodes[self.len] = None;
             self.len += 1;
         }
+    }
+
+    /// Adds a tone applied through `electrode`, whatever [`Waveform::electrode`] says (a
+    /// drive that excites both electrodes at once adds one tone on each). Panics in debug
+    /// builds beyond [`MAX_TONES`]; ignores it in release.
+    #[inline]
+    pub fn push_on(&mut self, electrode: Electrode, tone: Tone) {
+        let index = self.len;
+        self.push(tone);
+        if index < MAX_TONES {
+            self.tone_electrodes[index] = Some(electrode);
+        }
+    }
+
+    /// The electrode tone `index` is applied through: the one [`Waveform::push_on`] named,
+    /// else [`Waveform::electrode`] (also for an index past the tones).
+    #[inline]
+    pub fn tone_electrode(&self, index: usize) -> Electrode {
+        self.tone_electrodes
+            .get(index)
+            .copied()
+            .flatten()
+            .unwrap_or(self.electrode)
+    }
+
+    /// Whether the tones are applied through both electrodes at once.
+    pub fn drives_both_electrodes(&self) -> bool {
+        let mut used = [false; 2];
+        for i in 0..self.len {
+            used[usize::from(self.tone_electrode(i) == Electrode::Reverse)] = true;
+        }
+        used[0] && used[1]
     }
 
     /// The tones, in the order they were pushed.

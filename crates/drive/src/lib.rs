@@ -40,6 +40,13 @@ pub trait DriveScheme: std::fmt::Debug + Send + Sync {
         WaveShape::Sine
     }
 
+    /// Whether this scheme's waveforms apply tones through both electrodes at once
+    /// ([`Waveform::push_on`]; default false), so a stage can refuse a motor that reads one
+    /// electrode only (`MotorModel::accepts_both_electrodes`).
+    fn drives_both_electrodes(&self) -> bool {
+        false
+    }
+
     /// The highest frequency this scheme can emit [Hz]: the substep must resolve it.
     fn max_frequency_hz(&self, clock: &ServoClock) -> Real;
 

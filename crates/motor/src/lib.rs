@@ -124,6 +124,15 @@ pub trait MotorModel: std::fmt::Debug + Send + Sync {
         true
     }
 
+    /// Whether this motor reads waveforms whose tones use both electrodes at once
+    /// ([`Waveform::drives_both_electrodes`]; default false). A motor that reads only
+    /// [`Waveform::electrode`] returns false, so a stage pairing it with a drive that
+    /// excites both electrodes (`DriveScheme::drives_both_electrodes`) is refused at load
+    /// ([`electrode_mismatch`]) instead of running every tone through one electrode.
+    fn accepts_both_electrodes(&self) -> bool {
+        false
+    }
+
     /// Tip-force amplitude at full voltage a_max [N], handed to the drive scheme.
     fn max_amplitude_n(&self) -> Real;
 
@@ -170,6 +179,26 @@ pub fn shape_mismatch(
             shape.name(),
             motor.typetag_name(),
             readable.join(", ")
+        ),
+    ))
+}
+
+/// The refusal of a drive that excites both electrodes at once (`both` true) on a motor
+/// that reads one electrode only, or `None` when the pair works. The key is the axis'
+/// `drive` table.
+pub fn electrode_mismatch(
+    motor: &dyn MotorModel,
+    both: bool,
+    drive_name: &str,
+) -> Option<ParamError> {
+    if !both || motor.accepts_both_electrodes() {
+        return None;
+    }
+    Some(ParamError::new(
+        "drive",
+        format!(
+            "drive `{drive_name}` excites both electrodes at once, which motor `{}` cannot read (it drives one electrode at a time): choose a one-electrode drive or a motor that reads both (resonant_plate)",
+            motor.typetag_name()
         ),
     ))
 }

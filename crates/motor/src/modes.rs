@@ -32,8 +32,10 @@
 //! # Slots
 //!
 //! The envelope state lives in slots: one per (driven electrode, tone index). Electrode A's
-//! and electrode B's oblique modes push in opposite directions; when the drive switches
-//! electrode, the old electrode's modes ring down (command 0) while the new ones build, and
+//! and electrode B's oblique modes push in opposite directions; each tone drives the slot of
+//! its own electrode (`Waveform::tone_electrode`: a two-source waveform drives both at once);
+//! when the drive switches electrode, the old electrode's modes ring down (command 0) while
+//! the new ones build, and
 //! a tone that disappears from the waveform rings down at its last frequency. A tone whose
 //! frequency or phase changes keeps its mode's displacement continuous: the envelope is
 //! re-expressed in the new tone's frame at the cycle start. A tone with a normal component
@@ -474,18 +476,18 @@ impl ModeBank {
     ) {
         self.live = 0;
         let tones = waveform.tones();
-        let driven_bank = match waveform.electrode {
-            Electrode::Forward => 0,
-            Electrode::Reverse => 1,
-        };
         for bank in 0..2 {
             let sign = if bank == 0 { 1.0 } else { -1.0 };
             for index in 0..MAX_TONES {
-                let command = if bank == driven_bank {
-                    tones.get(index)
-                } else {
-                    None
-                };
+                // Each tone drives its own electrode's slot (the waveform's electrode unless
+                // the tone names one); the other electrode's slot of that index rings down.
+                let command = tones.get(index).filter(|_| {
+                    let driven = match waveform.tone_electrode(index) {
+                        Electrode::Forward => 0,
+                        Electrode::Reverse => 1,
+                    };
+                    driven == bank
+                });
                 let slot = &mut self.slots[bank * MAX_TONES + index];
                 let amplitude = match command {
                     Some(tone) => {

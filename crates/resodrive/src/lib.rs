@@ -27,6 +27,7 @@ pub mod plugins {
     pub use resodrive_dsdf as dsdf;
     pub use resodrive_inertia_drive as inertia_drive;
     pub use resodrive_single_source as single_source;
+    pub use resodrive_two_source_phase as two_source_phase;
 }
 
 /// Makes sure every plugin crate is linked (typetag registers at link time: a plugin
@@ -35,4 +36,5 @@ pub fn link_plugins() {
     resodrive_single_source::link();
     resodrive_dsdf::link();
     resodrive_inertia_drive::link();
+    resodrive_two_source_phase::link();
 }

@@ -450,6 +450,13 @@ impl AxisConfig {
         {
             return Err(e);
         }
+        if let Some(e) = resodrive_motor::electrode_mismatch(
+            &*self.motor,
+            self.drive.drives_both_electrodes(),
+            self.drive.typetag_name(),
+        ) {
+            return Err(e);
+        }
         let carrier = self.drive.max_frequency_hz(clock);
         let needed = clock.min_substeps_for(carrier);
         if clock.substeps < needed {

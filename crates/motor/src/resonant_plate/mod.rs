@@ -49,6 +49,28 @@
 //! (s = +1) and an oblique mode, the slider moves **forward (+x) for ψ < 0**
 //! (`ellipse_phase_rad = −0.3`, the typical value): the tip then presses hardest while it
 //! moves forward. ψ > 0 reverses the thrust; ψ = 0 (a straight oblique line) gives none.
+//!
+//! # Both electrodes at once
+//!
+//! A waveform may apply tones through both electrodes in the same cycle
+//! (`Waveform::push_on`, a two-source drive). Each tone drives its own electrode's mode
+//! (electrode B's oblique mode is electrode A's mirrored, `s = −1`), and every reading
+//! superposes them as it already does while a switched-off electrode rings down. With
+//! `A = Σ c_x p` over electrode A's tones, `B` the same over B's (`p` a mode's rotating
+//! phasor, `w = Im p`) and `Y = Σ c_y p` over all:
+//!
+//! - `rectified`: `F_acx = max(0, Im A) − max(0, Im B)`, `N = max(0, 2F_p − max(0, Im Y))`
+//!   (`gated`, `signed` likewise);
+//! - `averaged` + `summed`: `F̄_acx = (|A| − |B|)/π`, `N̄ = 2F_p − |Y|/π`;
+//! - `averaged` + `dither`: `F̄_acx = Re((A − B) Ȳ)/(π|Y|)`;
+//! - `tip`: `u_x = C·Im(A − B)`, `u_y = C·Im(e^{iψ} Y)`.
+//!
+//! For one oblique tone per electrode at one frequency (amplitudes `a_A`, `a_B`, B's phase
+//! `φ` ahead of A's) the force readings give `|A| − |B| = a_A − a_B` and
+//! `Re((A − B)Ȳ) = a_A² − a_B²`: no push from the phase alone, which only sets the unloading
+//! `|Y| = |a_A + a_B e^{iφ}|`. The ellipse's handedness `Im((A − B)Ȳ) = −2a_A a_B sin φ`
+//! (ψ = 0), the tangential tip velocity at the deepest press, is what the tip contact turns
+//! into thrust (docs/two-source-phase.md derives both).
 
 mod lumped;
 mod reference;
@@ -566,6 +588,14 @@ impl MotorModel for ResonantPlate {
     /// ignored, not read.
     fn accepts(&self, shape: &WaveShape) -> bool {
         *shape == WaveShape::Sine
+    }
+
+    /// Both electrodes at once: each tone drives the mode slot of its own electrode, and
+    /// every contact reading already superposes the two electrodes' modes (they overlap
+    /// whenever a switch lets the old electrode ring down): see "Both electrodes at once"
+    /// in the module docs.
+    fn accepts_both_electrodes(&self) -> bool {
+        true
     }
 
     fn max_amplitude_n(&self) -> Real {
