@@ -6,6 +6,7 @@
 //! - [`engine`]: the servo step, the hot path;
 //! - [`stack`]: the rigid stack of stacked axes on rapier3d-f64 (loads, coupling, poses);
 //! - [`metrics`]: following error, velocity ripple, noise level, stick-slip frequency;
+//! - [`push`]: a drive's push against effort and its breakaway effort (`inspect`);
 //! - [`experiment`]: one run of a stage along a trajectory, summarized;
 //! - [`batch`]: independent runs in parallel (rayon, deterministic), the monomorphized
 //!   single-axis runner of `resodrive bench`.
@@ -17,6 +18,7 @@ pub mod encoder;
 pub mod engine;
 pub mod experiment;
 pub mod metrics;
+pub mod push;
 pub mod reproduce;
 pub mod stack;
 pub mod trajectory;
