@@ -30,6 +30,7 @@ mod control_pid;
 mod drive_dsdf;
 mod drive_evaluator_error_bound;
 mod drive_single_source;
+mod drive_two_source_phase;
 mod friction_coulomb_constant_force;
 mod friction_dahl_loop;
 mod friction_load;

@@ -1,7 +1,8 @@
 //! The lumped contact's fast kernel (`resonant_plate/lumped.rs`: grid tables, held runs, the
 //! cycle's rocking map, lane sums, AVX2/FMA builds) against the plain substep loop of
-//! `resonant_plate/reference.rs`, over random stages: waveforms (one or two tones, amplitude
-//! steps, silent cycles, electrode switches), mode Q and detuning, the five friction laws at
+//! `resonant_plate/reference.rs`, over random stages: waveforms (one or two tones, the second
+//! tangential on the same electrode or oblique at f1 on the other, both electrodes at once;
+//! amplitude steps, silent cycles, electrode switches), mode Q and detuning, the five friction laws at
 //! the tip, a Coulomb or Stribeck guide, texture, scatter and direction asymmetry, the four
 //! readings of eq. 2 (the averaged one with either reading of a tangential-only tone), moving mass, external force, guide load and hard stops.
 //!
@@ -104,6 +105,9 @@ struct Case {
     f1_hz: Real,
     phases: (Real, Real),
     two_tones: bool,
+    /// The second tone is oblique at f1 on the other electrode (a two-source waveform)
+    /// instead of tangential at f1 + 20 kHz on the same one.
+    both_electrodes: bool,
     /// Per cycle: oblique amplitude, tangential amplitude (fractions of a_max), electrode B.
     cycles: Vec<(Real, Real, bool)>,
     seed: u64,
@@ -149,7 +153,7 @@ fn case() -> impl Strategy<Value = Case> {
         ),
         any::<u64>(),
     );
-    (stage, load, any::<bool>()).prop_map(|(s, l, dither)| Case {
+    (stage, load, any::<bool>(), any::<bool>()).prop_map(|(s, l, dither, both)| Case {
         reading: s.0,
         dither: dither && s.0 == NormalLoad::Averaged,
         law: s.1,
@@ -172,6 +176,7 @@ fn case() -> impl Strategy<Value = Case> {
         f1_hz: l.6,
         phases: l.7,
         two_tones: l.8,
+        both_electrodes: both && l.8,
         cycles: l.9,
         seed: l.10,
     })
@@ -260,7 +265,22 @@ fn waveform(c: &Case, k: usize, a_max: Real) -> Waveform {
         phase_rad: c.phases.0,
         mode: ModeDirection::OBLIQUE,
     });
-    if c.two_tones {
+    if c.two_tones && c.both_electrodes {
+        let other = if reverse {
+            Electrode::Forward
+        } else {
+            Electrode::Reverse
+        };
+        w.push_on(
+            other,
+            Tone {
+                amplitude_n: a2 * a_max,
+                frequency_hz: c.f1_hz,
+                phase_rad: c.phases.1,
+                mode: ModeDirection::OBLIQUE,
+            },
+        );
+    } else if c.two_tones {
         w.push(Tone {
             amplitude_n: a2 * a_max,
             frequency_hz: c.f1_hz + 20e3,
@@ -597,22 +617,28 @@ proptest! {
 /// `a1` oblique at f1, `a2` tangential at f1 + f_servo, both of phase 0), from the fast kernel
 /// and from the reference loop, for `reading` of a tangential-only tone.
 fn dsdf_forces(tangential: AveragedTangential, a1: Real, a2: Real) -> [Vec<Real>; 2] {
-    let clock = ServoClock::new(20_000.0, 256);
-    let f1 = 155e3;
     let mut w = Waveform::silent();
     w.electrode = Electrode::Forward;
     w.push(Tone {
         amplitude_n: a1,
-        frequency_hz: f1,
+        frequency_hz: 155e3,
         phase_rad: 0.0,
         mode: ModeDirection::OBLIQUE,
     });
     w.push(Tone {
         amplitude_n: a2,
-        frequency_hz: f1 + 20e3,
+        frequency_hz: 155e3 + 20e3,
         phase_rad: 0.0,
         mode: ModeDirection::TANGENTIAL,
     });
+    averaged_frames(tangential, &w).map(|f| f.iter().map(|s| s.drive_force_n).collect())
+}
+
+/// One cycle's substep frames of waveform `w` on the averaged contact (ideal modes, `reading`
+/// of a tangential-only tone, cycle 3 at 20 kHz and 256 substeps), from the fast kernel and
+/// from the reference loop.
+fn averaged_frames(tangential: AveragedTangential, w: &Waveform) -> [Vec<SubstepFrame>; 2] {
+    let clock = ServoClock::new(20_000.0, 256);
     let input = CycleInput {
         clock,
         cycle: 3,
@@ -637,7 +663,7 @@ fn dsdf_forces(tangential: AveragedTangential, a1: Real, a2: Real) -> [Vec<Real>
     let (mut fast, mut slow) = (Frames::default(), Frames::default());
     plate.integrate_cycle(
         &input,
-        &w,
+        w,
         &mut AxisState::default(),
         Contacts {
             drive: d.as_mut(),
@@ -648,7 +674,7 @@ fn dsdf_forces(tangential: AveragedTangential, a1: Real, a2: Real) -> [Vec<Real>
     let (mut d, mut g) = (drive_law(&case), guide_law(&case));
     reference.integrate_cycle_reference(
         &input,
-        &w,
+        w,
         &mut AxisState::default(),
         Contacts {
             drive: d.as_mut(),
@@ -656,7 +682,74 @@ fn dsdf_forces(tangential: AveragedTangential, a1: Real, a2: Real) -> [Vec<Real>
         },
         &mut slow,
     );
-    [fast, slow].map(|f| f.0.iter().map(|s| s.drive_force_n).collect())
+    [fast.0, slow.0]
+}
+
+/// A two-source waveform (one oblique tone at f1 on each electrode, B's phase φ ahead of A's,
+/// ideal modes) on the averaged contact against the closed form of the resonant plate's
+/// "both electrodes at once": with phasors `A = a_A e^{iθ}`, `B = a_B e^{i(θ+φ)}`,
+/// `Y = A + B`, the summed push is `(|A| − |B|)/π = (a_A − a_B)/π`, the dither push
+/// `Re((A − B)Ȳ)/(π|Y|) = (a_A² − a_B²)/(π|Y|)` and the load `2F_p − |Y|/π` with
+/// `|Y| = √(a_A² + a_B² + 2a_A a_B cos φ)`, constant over the cycle (no beat: one
+/// frequency). Kernel and reference within 1e-12 of a_A at every substep; the phase moves
+/// the load and never the summed push.
+#[test]
+fn two_source_waveform_matches_its_closed_form() {
+    let preload = ResonantPlate::default().preload_n;
+    for (a_a, a_b, phi) in [
+        (12.0, 5.0, -0.7),
+        (5.0, 12.0, 0.7),
+        (8.0, 8.0, 1.3),
+        (9.0, 3.0, 0.0),
+    ] {
+        let mut w = Waveform::silent();
+        w.push_on(
+            Electrode::Forward,
+            Tone {
+                amplitude_n: a_a,
+                frequency_hz: 155e3,
+                phase_rad: 0.4,
+                mode: ModeDirection::OBLIQUE,
+            },
+        );
+        w.push_on(
+            Electrode::Reverse,
+            Tone {
+                amplitude_n: a_b,
+                frequency_hz: 155e3,
+                phase_rad: 0.4 + phi,
+                mode: ModeDirection::OBLIQUE,
+            },
+        );
+        assert!(w.drives_both_electrodes());
+        let y = (a_a * a_a + a_b * a_b + 2.0 * a_a * a_b * Real::cos(phi)).sqrt();
+        let pi = std::f64::consts::PI;
+        let load = 2.0 * preload - y / pi;
+        for (tangential, push) in [
+            (AveragedTangential::Summed, (a_a - a_b) / pi),
+            (
+                AveragedTangential::Dither,
+                (a_a * a_a - a_b * a_b) / (pi * y),
+            ),
+        ] {
+            let [fast, slow] = averaged_frames(tangential, &w);
+            assert_eq!(fast.len(), 256);
+            for (what, frames) in [("kernel", &fast), ("reference", &slow)] {
+                for (j, f) in frames.iter().enumerate() {
+                    assert!(
+                        (f.drive_force_n - push).abs() <= 1e-12 * a_a,
+                        "{tangential:?} {what} φ = {phi} substep {j}: push {} against {push}",
+                        f.drive_force_n
+                    );
+                    assert!(
+                        (f.normal_load_n - load).abs() <= 1e-12 * a_a,
+                        "{tangential:?} {what} φ = {phi} substep {j}: load {} against {load}",
+                        f.normal_load_n
+                    );
+                }
+            }
+        }
+    }
 }
 
 /// A case with every random part at its neutral value (for the fixed tests below).
@@ -684,6 +777,7 @@ fn any_case() -> Case {
         f1_hz: 155e3,
         phases: (0.0, 0.0),
         two_tones: true,
+        both_electrodes: false,
         cycles: vec![(1.0, 1.0, false); CYCLES],
         seed: 0,
     }
