@@ -33,26 +33,37 @@ fn drive(toml_text: &str) -> Box<dyn DriveScheme> {
     toml::from_str(toml_text).unwrap_or_else(|e| panic!("{toml_text}: {e}"))
 }
 
-/// `resodrive inspect STAGE --json SETS…` (the drive's name and figures per axis).
-fn inspect(stage: &std::path::Path, sets: &[&str]) -> Value {
+/// `resodrive inspect STAGE --json --set SETS… EXTRA…` (the drive's name and figures per axis).
+fn inspect(stage: &std::path::Path, sets: &[&str], extra: &[&str]) -> Value {
     let stage = stage.display().to_string();
     let mut args = vec!["inspect", stage.as_str(), "--json"];
     for s in sets {
         args.extend(["--set", s]);
     }
+    args.extend_from_slice(extra);
     common::resodrive_json(args)
 }
 
 #[test]
 fn loads_from_a_stage_file_and_through_set() {
-    let from_file = inspect(&two_source_stage(), &[]);
+    let dir = scratch("figure");
+    let svg = dir.join("push.svg");
+    let svg_arg = format!("--push-figure={}", svg.display());
+    let from_file = inspect(&two_source_stage(), &[], &[svg_arg.as_str()]);
     assert_eq!(from_file["axes"]["x"]["drive"], "two_source_phase");
+    let figure = std::fs::read_to_string(&svg).expect("the push figure");
+    assert!(
+        figure.starts_with("<svg") && figure.contains("two_source_phase"),
+        "an SVG naming the drive"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
     let from_set = inspect(
         &common::piline_stage(),
         &[
             "x.drive.type=two_source_phase",
             "x.drive.amplitude_balance=0.5",
         ],
+        &[],
     );
     assert_eq!(from_set["axes"]["x"]["drive"], "two_source_phase");
     // The key set through --set reached the drive: a smaller balance gives less push at
