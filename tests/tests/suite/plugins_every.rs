@@ -82,6 +82,7 @@ fn fixture_uses_every_registered_plugin_in_every_role() {
     for name in [
         "single_source",
         "dsdf",
+        "two_source_phase",
         "coulomb",
         "stribeck",
         "lugre",
