@@ -310,7 +310,8 @@ mod tests {
     fn validation_names_the_key() {
         let ok = TwoSourcePhase::new(156e3);
         assert!(ok.validate(&clock()).is_ok());
-        let cases: [(&str, fn(&mut TwoSourcePhase)); 6] = [
+        type Spoil = fn(&mut TwoSourcePhase);
+        let cases: [(&str, Spoil); 6] = [
             ("f1_hz", |d| d.f1_hz = 0.0),
             ("phase_rad", |d| d.phase_rad = Real::INFINITY),
             ("phase_span_rad", |d| d.phase_span_rad = 2.0),
