@@ -5,6 +5,7 @@ pub fn link_plugins() {
     resodrive_single_source::link();
     resodrive_dsdf::link();
     resodrive_inertia_drive::link();
+    resodrive_two_source_phase::link();
 }
 
 /// A refusal names where it came from: the file given (`file`), a file a table was taken
