@@ -264,7 +264,7 @@ fn kind_of(schema: &Value, p: &Value) -> String {
             .collect(),
         _ => Vec::new(),
     };
-    let base = match types.as_slice() {
+    match types.as_slice() {
         ["array"] => {
             let item = kind_of(schema, &p["items"]);
             match (p["minItems"].as_u64(), p["maxItems"].as_u64()) {
@@ -275,8 +275,7 @@ fn kind_of(schema: &Value, p: &Value) -> String {
         ["integer"] => "integer".to_string(),
         [] => "any".to_string(),
         ts => ts.join(" | "),
-    };
-    base
+    }
 }
 
 fn enum_text(values: &[Value]) -> String {

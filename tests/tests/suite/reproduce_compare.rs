@@ -17,13 +17,13 @@ use std::sync::atomic::AtomicBool;
 const COMPENSATED: &str = "single_source+lugre_compensated";
 
 fn configurations() -> Vec<Configuration> {
-    ["single_source", "dsdf", COMPENSATED]
+    ["single_source", "dsdf", "two_source_phase", COMPENSATED]
         .iter()
         .map(|c| Configuration::parse(c).expect("parses"))
         .collect()
 }
 
-/// Constant velocity, sines and noise in quick mode at a tenth of its length, three
+/// Constant velocity, sines and noise in quick mode at a tenth of its length, four
 /// configurations.
 fn compared() -> &'static (reproduce::Plan, Reproduction) {
     static RUN: OnceLock<(reproduce::Plan, Reproduction)> = OnceLock::new();
@@ -109,7 +109,7 @@ fn a_configuration_changes_only_the_named_tables() {
         }
         (value, axis)
     };
-    for group in rows.chunks(3) {
+    for group in rows.chunks(4) {
         let overrides: Vec<Vec<String>> = group
             .iter()
             .map(|g| serde_json::from_value(g["run"]["overrides"].clone()).expect("list"))
@@ -121,14 +121,20 @@ fn a_configuration_changes_only_the_named_tables() {
         );
         assert_eq!(
             stages[0].0, stages[2].0,
+            "single-source and the two-source drive differ beyond drive"
+        );
+        assert_eq!(
+            stages[0].0, stages[3].0,
             "the compensated run differs beyond drive and controller"
         );
         assert_eq!(stages[0].1["drive"]["type"], "single_source");
         assert_eq!(stages[1].1["drive"]["type"], "dsdf");
-        assert_eq!(stages[2].1["drive"]["type"], "single_source");
-        assert_eq!(stages[0].1["controller"], stage_controller);
-        assert_eq!(stages[1].1["controller"], stage_controller);
-        let c = &stages[2].1["controller"];
+        assert_eq!(stages[2].1["drive"]["type"], "two_source_phase");
+        assert_eq!(stages[3].1["drive"]["type"], "single_source");
+        for s in &stages[..3] {
+            assert_eq!(s.1["controller"], stage_controller);
+        }
+        let c = &stages[3].1["controller"];
         assert_eq!(c["type"], "lugre_compensated");
         // The fitted core is kept as it is.
         assert_eq!(c["feedback"], stage_controller);
