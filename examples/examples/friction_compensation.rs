@@ -1,7 +1,10 @@
 //! The `lugre_compensated` controller against the plain PID it wraps: the stage
 //! `examples/stages/piline-lugre-compensated.toml` (LuGre tip contact, an observer matched
-//! to it) along a 0.1 mm, 1 Hz sine, both drives, with `compensation_gain` 0 (the plain PID,
-//! bit-identical efforts) and 1 (the whole friction estimate fed forward).
+//! to it) along a 0.1 mm, 1 Hz sine, under single-source, DSDF and the two-source phase
+//! drive (`two_source_phase`, the paper's ref. [38]), each with `compensation_gain` 0 (the
+//! plain PID, bit-identical efforts) and 1 (the whole friction estimate fed forward): the
+//! two plugins that test the paper's claims about conventional drives and model-based
+//! control, side by side on one stage.
 //!
 //! ```text
 //! cargo run -p resodrive-examples --release --example friction_compensation
@@ -31,10 +34,10 @@ fn main() -> Result<(), Error> {
         AMPLITUDE_M * 1e3
     );
     println!(
-        "{:<14} {:>6} {:>14} {:>14}",
+        "{:<16} {:>6} {:>14} {:>14}",
         "drive", "gain", "max error nm", "rms error nm"
     );
-    for drive in ["single_source", "dsdf"] {
+    for drive in ["single_source", "dsdf", "two_source_phase"] {
         for gain in [0.0, 1.0] {
             let sets = vec![
                 format!("x.drive.type={drive}"),
@@ -61,7 +64,7 @@ fn main() -> Result<(), Error> {
             );
             let s = outcome.axis_summary(0);
             println!(
-                "{drive:<14} {gain:>6} {:>14.1} {:>14.1}",
+                "{drive:<16} {gain:>6} {:>14.1} {:>14.1}",
                 s.max_abs_error_nm, s.rms_error_nm
             );
         }
