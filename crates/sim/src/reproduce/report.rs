@@ -417,6 +417,35 @@ const PAPER_PRECISION_NM: Real = 10.0;
 /// The `--compare` section: a column per configuration for the constant-velocity, sine and
 /// noise results, and what they show about the paper's claims, every sentence a comparison
 /// of two numbers in the tables.
+/// The rows of one comparison table: each distinct (axis, value) in order of first
+/// appearance, with the result of every configuration at it (`None` where one is missing).
+fn by_configuration<'a, R>(
+    rows: &'a [R],
+    configs: &[Drive],
+    key: impl Fn(&R) -> (&str, Real),
+    drive: impl Fn(&R) -> &Drive,
+) -> Vec<((String, Real), Vec<Option<&'a R>>)> {
+    let mut keys: Vec<(String, Real)> = Vec::new();
+    for r in rows {
+        let (axis, value) = key(r);
+        if !keys.iter().any(|(a, v)| a == axis && *v == value) {
+            keys.push((axis.to_string(), value));
+        }
+    }
+    keys.into_iter()
+        .map(|(axis, value)| {
+            let found = configs
+                .iter()
+                .map(|c| {
+                    rows.iter()
+                        .find(|r| key(r) == (axis.as_str(), value) && drive(r) == c)
+                })
+                .collect();
+            ((axis, value), found)
+        })
+        .collect()
+}
+
 fn comparison_section(md: &mut String, results: &Results) {
     let configs = &results.meta.compare;
     let _ = writeln!(
@@ -449,33 +478,21 @@ fn comparison_section(md: &mut String, results: &Results) {
     let mut findings: Vec<String> = Vec::new();
 
     // Constant velocity: steady max error (rms).
-    let mut cv_keys: Vec<(String, Real)> = Vec::new();
-    for r in &results.constant_velocity {
-        if !cv_keys
-            .iter()
-            .any(|(a, v)| *a == r.axis && *v == r.velocity_mm_s)
-        {
-            cv_keys.push((r.axis.clone(), r.velocity_mm_s));
-        }
-    }
-    if !cv_keys.is_empty() {
+    let cv = by_configuration(
+        &results.constant_velocity,
+        configs,
+        |r| (r.axis.as_str(), r.velocity_mm_s),
+        |r| &r.drive,
+    );
+    if !cv.is_empty() {
         let _ = writeln!(
             md,
             "Constant velocity, steady state: max |error| nm (rms nm), mean over the seeds.\n\n{}",
             header("axis, mm/s")
         );
-        for (axis, v) in &cv_keys {
-            let rows: Vec<_> = configs
-                .iter()
-                .map(|c| {
-                    results
-                        .constant_velocity
-                        .iter()
-                        .find(|r| r.axis == *axis && r.velocity_mm_s == *v && r.drive == *c)
-                })
-                .collect();
+        for ((axis, v), rows) in &cv {
             let mut line = format!("| {axis}, {} |", num(*v));
-            for r in &rows {
+            for r in rows {
                 match r {
                     Some(r) => {
                         let _ =
@@ -547,34 +564,22 @@ fn comparison_section(md: &mut String, results: &Results) {
     }
 
     // Sines: the reversal error.
-    let mut sine_keys: Vec<(String, Real)> = Vec::new();
-    for r in &results.sine {
-        if !sine_keys
-            .iter()
-            .any(|(a, v)| *a == r.axis && *v == r.amplitude_mm)
-        {
-            sine_keys.push((r.axis.clone(), r.amplitude_mm));
-        }
-    }
-    if !sine_keys.is_empty() {
+    let sines = by_configuration(
+        &results.sine,
+        configs,
+        |r| (r.axis.as_str(), r.amplitude_mm),
+        |r| &r.drive,
+    );
+    if !sines.is_empty() {
         let _ = writeln!(
             md,
             "Sines: max |error| within ±{} ms of a reversal nm (max |error| over the run nm).\n\n{}",
             num(REVERSAL_WINDOW_S * 1e3),
             header("axis, amplitude mm")
         );
-        for (axis, a) in &sine_keys {
-            let rows: Vec<_> = configs
-                .iter()
-                .map(|c| {
-                    results
-                        .sine
-                        .iter()
-                        .find(|r| r.axis == *axis && r.amplitude_mm == *a && r.drive == *c)
-                })
-                .collect();
+        for ((axis, a), rows) in &sines {
             let mut line = format!("| {axis}, {} |", num(*a));
-            for r in &rows {
+            for r in rows {
                 match r {
                     Some(r) if r.reversals > 0 => {
                         let _ = write!(
@@ -613,33 +618,21 @@ fn comparison_section(md: &mut String, results: &Results) {
     }
 
     // Noise: the A-weighted level.
-    let mut noise_keys: Vec<(String, Real)> = Vec::new();
-    for r in &results.noise {
-        if !noise_keys
-            .iter()
-            .any(|(a, v)| *a == r.axis && *v == r.velocity_mm_s)
-        {
-            noise_keys.push((r.axis.clone(), r.velocity_mm_s));
-        }
-    }
-    if !noise_keys.is_empty() {
+    let noise = by_configuration(
+        &results.noise,
+        configs,
+        |r| (r.axis.as_str(), r.velocity_mm_s),
+        |r| &r.drive,
+    );
+    if !noise.is_empty() {
         let _ = writeln!(
             md,
             "Noise: A-weighted vibrator tip velocity level dB re 1 nm/s (steady ω0 rad/s, — without stick-slip).\n\n{}",
             header("axis, mm/s")
         );
-        for (axis, v) in &noise_keys {
-            let rows: Vec<_> = configs
-                .iter()
-                .map(|c| {
-                    results
-                        .noise
-                        .iter()
-                        .find(|r| r.axis == *axis && r.velocity_mm_s == *v && r.drive == *c)
-                })
-                .collect();
+        for ((axis, v), rows) in &noise {
             let mut line = format!("| {axis}, {} |", num(*v));
-            for r in &rows {
+            for r in rows {
                 match r {
                     Some(r) => {
                         let _ = write!(
