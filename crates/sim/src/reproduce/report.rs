@@ -417,6 +417,10 @@ const PAPER_PRECISION_NM: Real = 10.0;
 /// The `--compare` section: a column per configuration for the constant-velocity, sine and
 /// noise results, and what they show about the paper's claims, every sentence a comparison
 /// of two numbers in the tables.
+/// One row of a comparison table: its (axis, velocity or amplitude) and each
+/// configuration's result there.
+type ComparisonRow<'a, R> = ((String, Real), Vec<Option<&'a R>>);
+
 /// The rows of one comparison table: each distinct (axis, value) in order of first
 /// appearance, with the result of every configuration at it (`None` where one is missing).
 fn by_configuration<'a, R>(
@@ -424,7 +428,7 @@ fn by_configuration<'a, R>(
     configs: &[Drive],
     key: impl Fn(&R) -> (&str, Real),
     drive: impl Fn(&R) -> &Drive,
-) -> Vec<((String, Real), Vec<Option<&'a R>>)> {
+) -> Vec<ComparisonRow<'a, R>> {
     let mut keys: Vec<(String, Real)> = Vec::new();
     for r in rows {
         let (axis, value) = key(r);
