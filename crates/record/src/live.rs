@@ -199,22 +199,14 @@ impl TraceSink for LiveSink {
                 continue;
             }
             self.buf.clear();
-            if messages::write_servo(&mut self.buf, cycle, t_s, frame).is_ok() {
-                Self::log(channel, &self.buf, log_time);
-            }
+            messages::write_servo(&mut self.buf, cycle, t_s, frame);
+            Self::log(channel, &self.buf, log_time);
         }
         if self.tf.has_sinks() {
             self.frames.update(axes);
             self.buf.clear();
-            if messages::write_frame_transforms(
-                &mut self.buf,
-                Stamp::from_ns(log_time),
-                &self.frames,
-            )
-            .is_ok()
-            {
-                Self::log(&self.tf, &self.buf, log_time);
-            }
+            messages::write_frame_transforms(&mut self.buf, Stamp::from_ns(log_time), &self.frames);
+            Self::log(&self.tf, &self.buf, log_time);
         }
         self.published += 1;
     }

@@ -127,7 +127,7 @@ struct AxisChannels {
 /// the metadata record `resodrive` ([`RunInfo`]) comes first.
 ///
 /// Same inputs give the same bytes: no clock is read, channels and schemas are added in a
-/// fixed order, floats print shortest round-trip (serde_json), the zstd thread count is fixed.
+/// fixed order, floats print shortest round-trip (zmij, as serde_json prints them), the zstd thread count is fixed.
 /// A write error is kept and returned by [`McapSink::finish`] (see [`McapSink::error`]); later
 /// frames are dropped. Dropping the sink without `finish` still closes the file validly
 /// (summary and footer, no metrics), so an interrupted run leaves a readable file.
@@ -332,10 +332,7 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
         self.last_log_time_ns = self.last_log_time_ns.max(log_time);
         for (channels, frame) in self.axes.iter_mut().zip(axes) {
             self.buf.clear();
-            if let Err(e) = messages::write_servo(&mut self.buf, cycle, t_s, frame) {
-                self.error = Some(e.into());
-                return;
-            }
+            messages::write_servo(&mut self.buf, cycle, t_s, frame);
             Self::emit(
                 &mut self.writer,
                 &mut self.error,
@@ -348,14 +345,7 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
         if self.tf_every > 0 && self.cycles.is_multiple_of(self.tf_every) {
             self.frames.update(axes);
             self.buf.clear();
-            if let Err(e) = messages::write_frame_transforms(
-                &mut self.buf,
-                Stamp::from_ns(log_time),
-                &self.frames,
-            ) {
-                self.error = Some(e.into());
-                return;
-            }
+            messages::write_frame_transforms(&mut self.buf, Stamp::from_ns(log_time), &self.frames);
             Self::emit(
                 &mut self.writer,
                 &mut self.error,
@@ -404,10 +394,7 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
         let log_time = time_ns(frame.t_s);
         self.last_log_time_ns = self.last_log_time_ns.max(log_time);
         self.buf.clear();
-        if let Err(e) = messages::write_substep(&mut self.buf, frame) {
-            self.error = Some(e.into());
-            return;
-        }
+        messages::write_substep(&mut self.buf, frame);
         Self::emit(
             &mut self.writer,
             &mut self.error,
