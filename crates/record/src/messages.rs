@@ -2,7 +2,7 @@
 //! serializer, no JSON tree).
 
 use crate::chain::Pose;
-use resodrive_core::{AxisFrame, Real, SubstepFrame, Tone};
+use resodrive_core::{AxisFrame, Real, SubstepFrame};
 
 /// Simulated time [s] → MCAP log time [ns], rounded; negative or NaN times give 0.
 #[inline]
@@ -176,7 +176,7 @@ pub fn write_frame_transforms<T: TransformSource>(buf: &mut Vec<u8>, stamp: Stam
 #[cfg(test)]
 mod tests {
     use super::*;
-    use resodrive_core::{Electrode, ModeDirection, Waveform};
+    use resodrive_core::{Electrode, ModeDirection, Tone, Waveform};
 
     #[test]
     fn servo_message_carries_every_field_and_tone() {
