@@ -23,7 +23,9 @@ fn thread_cpu_s() -> f64 {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let path = args.next().ok_or("usage: compression_levels FILE.mcap [REPEATS]")?;
+    let path = args
+        .next()
+        .ok_or("usage: compression_levels FILE.mcap [REPEATS]")?;
     let repeats: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(5);
     // Optional: only the compressions whose name starts with this ("zstd 1", "lz4").
     let only = args.next();

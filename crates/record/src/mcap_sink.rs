@@ -53,9 +53,12 @@ pub struct McapConfig {
     /// Publish `/tf` on the first servo cycle and every this many after (default 20: 1 kHz at
     /// a 20 kHz servo rate); 0 publishes none.
     pub tf_every: u32,
-    /// zstd level of the chunks (default 1: on a synthetic XY trace it was both the fastest
-    /// and the smallest of levels 1–9, about 125 B per servo cycle and axis).
-    pub zstd_level: u32,
+    /// zstd level of the chunks (default [`DEFAULT_ZSTD_LEVEL`]); negative levels are zstd's
+    /// fast levels (`-1` to `-7` here: less CPU, larger files), up to 19. Measured on a
+    /// one-axis trace (docs/performance.md, "Recording"): level 1 is the smallest file of
+    /// levels −7 to 3 at ≈ 2.2 µs a servo cycle, −3 takes ≈ 20 % less CPU for a 50 % larger
+    /// file, 3 and above cost more and are no smaller.
+    pub zstd_level: i32,
     /// zstd worker threads (default 0: compress in the thread that writes, which for the CLI
     /// is already a writer thread beside the simulation, see [`crate::BackgroundSink`]). A
     /// worker does not overlap with the writer here: a 1 MiB chunk is smaller than zstd's
@@ -76,6 +79,14 @@ pub struct McapConfig {
     pub metrics: MetricsKind,
 }
 
+/// Default of [`McapConfig::zstd_level`].
+pub const DEFAULT_ZSTD_LEVEL: i32 = 1;
+
+/// The zstd levels [`McapConfig::zstd_level`] accepts: zstd's fast levels down to −7 (below,
+/// the files grow and the time does not fall), its levels up to 19 (above, zstd's "ultra"
+/// levels want a larger window than the readers allocate).
+pub const ZSTD_LEVELS: std::ops::RangeInclusive<i32> = -7..=19;
+
 /// Default of [`McapConfig::flush_every_cycles`]: 10 000 servo cycles (0.5 s at 20 kHz;
 /// about 1.2 MB of messages per axis, near the 1 MiB chunk size, so chunks stay full).
 pub const FLUSH_EVERY_CYCLES: u64 = 10_000;
@@ -85,7 +96,7 @@ impl Default for McapConfig {
         Self {
             substep_every: 0,
             tf_every: 20,
-            zstd_level: 1,
+            zstd_level: DEFAULT_ZSTD_LEVEL,
             compression_threads: 0,
             chunk_size_bytes: WriteOptions::DEFAULT_CHUNK_SIZE,
             flush_every_cycles: FLUSH_EVERY_CYCLES,
@@ -161,9 +172,19 @@ impl<W: Write + Seek> McapSink<W> {
         if chain.axes.is_empty() {
             return Err(RecordError::config("the kinematic chain has no axes"));
         }
+        if !ZSTD_LEVELS.contains(&config.zstd_level) {
+            return Err(RecordError::config(format!(
+                "zstd level {}: allowed {} to {}",
+                config.zstd_level,
+                ZSTD_LEVELS.start(),
+                ZSTD_LEVELS.end()
+            )));
+        }
         let options = WriteOptions::new()
             .compression(Some(Compression::Zstd))
-            .compression_level(config.zstd_level)
+            // mcap hands the level to zstd as `level as i32`, so a negative level (zstd's
+            // fast levels) passes through the u32 unchanged.
+            .compression_level(config.zstd_level as u32)
             .compression_threads(config.compression_threads)
             .chunk_size(Some(config.chunk_size_bytes.max(1)))
             .profile("")

@@ -293,6 +293,10 @@ pub struct Requests<'a> {
     pub wav: Option<&'a Path>,
     /// `--substep-every N` for MCAP.
     pub substep_every: u32,
+    /// `--tf-every N` for MCAP ([`McapConfig::tf_every`]).
+    pub tf_every: u32,
+    /// `--mcap-zstd-level L` ([`McapConfig::zstd_level`]).
+    pub zstd_level: i32,
     /// `--force`.
     pub force: bool,
     /// The document the MCAP's `/resodrive/metrics` will carry (its schema's fields).
@@ -327,6 +331,8 @@ impl Sinks {
                 };
                 let config = McapConfig {
                     substep_every: req.substep_every,
+                    tf_every: req.tf_every,
+                    zstd_level: req.zstd_level,
                     metrics: req.metrics,
                     ..McapConfig::default()
                 };

@@ -4,7 +4,7 @@ use super::common::{Progress, load, peak_rss_mb, print_json};
 use super::records::{Requests, Sinks};
 use crate::outln;
 use resodrive::core::{Error, Real};
-use resodrive::record::MetricsKind;
+use resodrive::record::{DEFAULT_ZSTD_LEVEL, McapConfig, MetricsKind, ZSTD_LEVELS};
 use resodrive::sim::experiment::{self, ContourRequest, RunOptions, RunSpec};
 use resodrive::sim::stage::StageConfig;
 use resodrive::sim::trajectory::Trajectory;
@@ -142,6 +142,16 @@ pub struct Args {
     /// With --mcap: also record `/resodrive/<axis>/substep`, one message every N substeps.
     #[arg(long, default_value_t = 0)]
     pub substep_every: u32,
+    /// With --mcap: publish `/tf` on the first servo cycle and every N after (20: 1 kHz at a
+    /// 20 kHz servo rate); 0 publishes none.
+    #[arg(long, value_name = "N", default_value_t = McapConfig::default().tf_every)]
+    pub tf_every: u32,
+    /// With --mcap: zstd level of the chunks, -7 (fastest, largest) to 19; 1 is the smallest
+    /// file of -7 to 3 (docs/performance.md, "Recording").
+    #[arg(long, value_name = "LEVEL", default_value_t = DEFAULT_ZSTD_LEVEL,
+          allow_negative_numbers = true,
+          value_parser = clap::value_parser!(i32).range(i64::from(*ZSTD_LEVELS.start())..=i64::from(*ZSTD_LEVELS.end())))]
+    pub mcap_zstd_level: i32,
     /// Overwrite existing output files.
     #[arg(long)]
     pub force: bool,
@@ -296,6 +306,22 @@ const MAX_WAV_S: Real = (u32::MAX as Real - 1024.0) / 2.0 / 48_000.0;
 
 /// Checks the recording flags against each other and the run (bad input, exit 2).
 fn check_recording(args: &Args, stage: &StageConfig) -> Result<(), Error> {
+    if args.mcap.is_none() {
+        let default = McapConfig::default();
+        for (flag, set) in [
+            ("--tf-every", args.tf_every != default.tf_every),
+            (
+                "--mcap-zstd-level",
+                args.mcap_zstd_level != default.zstd_level,
+            ),
+        ] {
+            if set {
+                return Err(bad(format!(
+                    "{flag}: applies to the MCAP only; add --mcap F"
+                )));
+            }
+        }
+    }
     if args.substep_every > 0 && args.mcap.is_none() {
         return Err(bad(format!(
             "--substep-every {}: substeps are recorded only in the MCAP; add --mcap F",
@@ -339,6 +365,8 @@ pub fn run(args: Args) -> Result<(), Error> {
         csv: args.csv.as_deref(),
         wav: args.wav.as_deref(),
         substep_every: args.substep_every,
+        tf_every: args.tf_every,
+        zstd_level: args.mcap_zstd_level,
         force: args.force,
         metrics: MetricsKind::Run,
     };

@@ -6,7 +6,7 @@
 use super::common::load;
 use super::records::{Requests, Sinks, chain};
 use resodrive::core::{Error, Real};
-use resodrive::record::{LiveConfig, LiveSink, MetricsKind};
+use resodrive::record::{LiveConfig, LiveSink, McapConfig, MetricsKind};
 use resodrive_serve::{Device, DeviceSetup, DriveChoices, ServerOptions};
 use std::io::Write;
 use std::net::SocketAddr;
@@ -98,6 +98,8 @@ pub fn run(args: Args) -> Result<(), Error> {
         csv: None,
         wav: None,
         substep_every: 0,
+        tf_every: McapConfig::default().tf_every,
+        zstd_level: McapConfig::default().zstd_level,
         force: args.force,
         metrics: MetricsKind::Serve,
     };
