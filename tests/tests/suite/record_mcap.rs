@@ -5,7 +5,7 @@ use crate::record_support;
 
 use record_support::*;
 use resodrive::record::mcap::{self, MessageStream, Summary};
-use resodrive::record::{METADATA_NAME, McapConfig, McapSink, time_ns};
+use resodrive::record::{METADATA_NAME, McapConfig, McapSink, ZSTD_LEVELS, time_ns};
 use std::collections::BTreeMap;
 use std::io::{Cursor, Seek, SeekFrom, Write};
 
@@ -157,6 +157,59 @@ fn chunks_are_zstd_and_indexed() {
     );
     assert_eq!(summary.metadata_indexes.len(), 1);
     assert_eq!(summary.metadata_indexes[0].name, METADATA_NAME);
+}
+
+/// Every message of the file, in order: topic, sequence, log time, bytes.
+fn all_messages(bytes: &[u8]) -> Vec<(String, u32, u64, Vec<u8>)> {
+    MessageStream::new(bytes)
+        .expect("stream")
+        .map(|m| {
+            let m = m.expect("message");
+            (
+                m.channel.topic.clone(),
+                m.sequence,
+                m.log_time,
+                m.data.into_owned(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn every_zstd_level_reads_back_the_same_messages() {
+    let reference = mcap_bytes(CYCLES, &config(), 7);
+    let messages = all_messages(&reference);
+    assert!(messages.len() as u64 > CYCLES);
+    let mut sizes = BTreeMap::new();
+    for level in [*ZSTD_LEVELS.start(), -1, 3, *ZSTD_LEVELS.end()] {
+        let bytes = mcap_bytes(
+            CYCLES,
+            &McapConfig {
+                zstd_level: level,
+                ..config()
+            },
+            7,
+        );
+        assert_eq!(all_messages(&bytes), messages, "zstd level {level}");
+        sizes.insert(level, bytes.len());
+    }
+    // The fast levels really are zstd's negative levels (mcap passes the level through as
+    // an i32): the fastest is the largest file.
+    assert!(
+        sizes[ZSTD_LEVELS.start()] > reference.len() && sizes[ZSTD_LEVELS.start()] > sizes[&-1],
+        "{sizes:?} against {} at the default level",
+        reference.len()
+    );
+    for level in [ZSTD_LEVELS.start() - 1, ZSTD_LEVELS.end() + 1] {
+        let config = McapConfig {
+            zstd_level: level,
+            ..config()
+        };
+        let err = McapSink::new(Cursor::new(Vec::new()), &run_info(7), &xy_chain(), &config)
+            .err()
+            .expect("a level outside the range is refused");
+        assert!(err.to_string().contains("-7 to 19"), "{err}");
+    }
 }
 
 #[test]
