@@ -6,10 +6,10 @@ tools/scaling/scaling.svg (plain SVG from the standard library: nothing to insta
     tools/scaling/scaling.py [--binary target/release/resodrive] [--durations 1,10,60,600]
                              [--axes-duration 2] [--plot-only]
 
-Duration sweep: stages/piline-single-axis.toml (the preset, DSDF drive, 0.1 mm/s ramp), each
+Duration sweep: stages/piline-single-axis.toml (the preset, DSDF drive, a 0.1 mm 1 Hz sine), each
 duration run without and with `--mcap` (the recording streams: its memory must not grow with
 the run either). Axis sweep: tools/scaling/axes-N.toml, N identical horizontal axes stacked
-(the preset's axis by reference), the first axis on the ramp, the others holding, for
+(the preset's axis by reference), the first axis on the sine, the others holding, for
 `--axes-duration` seconds. Each point is one run (wall time by the clock around the process,
 peak memory the run's own `peak_rss_mb` (VmHWM), CPU time user + system from wait4).
 """
@@ -25,13 +25,17 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
+# A trajectory whose work per second does not change with the duration: a ramp runs into the
+# 25 mm travel's stop after 4 min at 0.1 mm/s and then costs less, a 1 Hz sine of 0.1 mm
+# repeats the same motion for any length.
+TRAJECTORY = ["--trajectory", "sine", "--amplitude-mm", "0.1", "--frequency-hz", "1"]
 FIELDS = ["sweep", "stage", "axes", "duration_s", "mcap", "wall_s", "cpu_s", "peak_rss_mb",
           "mcap_bytes", "realtime_factor"]
 
 
 def run_once(binary, stage, duration_s, mcap_path):
     """One run: wall [s], CPU [s], peak RSS [MB], the run's realtime factor, MCAP bytes."""
-    cmd = [binary, "run", stage, "--duration-s", str(duration_s), "--json"]
+    cmd = [binary, "run", stage, "--duration-s", str(duration_s), "--json"] + TRAJECTORY
     if mcap_path:
         cmd += ["--mcap", mcap_path, "--force"]
     start = time.monotonic()
@@ -162,19 +166,22 @@ def plot(rows, path):
     dur = [r for r in rows if r["sweep"] == "duration"]
     axes = [r for r in rows if r["sweep"] == "axes"]
     f = float
-    plain = [(f(r["duration_s"]), f(r["wall_s"]), f(r["peak_rss_mb"])) for r in dur if r["mcap"] == "0"]
-    rec = [(f(r["duration_s"]), f(r["wall_s"]), f(r["peak_rss_mb"])) for r in dur if r["mcap"] == "1"]
-    ds = [d for d, _, _ in plain + rec]
-    walls = [w for _, w, _ in plain + rec]
+    plain = [(f(r["duration_s"]), f(r["wall_s"]), f(r["peak_rss_mb"]), f(r["cpu_s"])) for r in dur if r["mcap"] == "0"]
+    rec = [(f(r["duration_s"]), f(r["wall_s"]), f(r["peak_rss_mb"]), f(r["cpu_s"])) for r in dur if r["mcap"] == "1"]
+    ds = [p[0] for p in plain + rec]
+    times = [p[1] for p in plain + rec] + [p[3] for p in plain + rec]
     xr = (min(ds) / 1.5, max(ds) * 1.5)
-    yr = (min(walls) / 2, max(walls) * 2)
-    # Linear reference through the longest plain run: wall ∝ duration.
-    d_last, w_last, _ = max(plain)
-    ref = [(x, w_last * x / d_last) for x in xr]
-    s = panel(0, 0, "Wall time against simulated duration", "simulated duration [s]", "wall time [s]",
-              [("run", [(d, w) for d, w, _ in plain], COLOURS[0], False),
-               ("run --mcap", [(d, w) for d, w, _ in rec], COLOURS[1], False),
+    yr = (min(times) / 2, max(times) * 2)
+    # Linear reference through the longest plain run's CPU time: time ∝ duration.
+    d_last, _, _, c_last = max(plain)
+    ref = [(x, c_last * x / d_last) for x in xr]
+    s = panel(0, 0, "Time against simulated duration", "simulated duration [s]", "time [s]",
+              [("run, CPU", [(p[0], p[3]) for p in plain], COLOURS[0], False),
+               ("run --mcap, CPU", [(p[0], p[3]) for p in rec], COLOURS[1], False),
+               ("run, wall (shared host)", [(p[0], p[1]) for p in plain], COLOURS[2], False),
                ("∝ duration", ref, "#888", True)], True, True, xr, yr)
+    plain = [p[:3] for p in plain]
+    rec = [p[:3] for p in rec]
     mem = [m for _, _, m in plain + rec] + [f(r["peak_rss_mb"]) for r in axes]
     mr = (0, max(mem) * 1.3)
     s += panel(W, 0, "Peak memory against simulated duration", "simulated duration [s]", "peak RSS [MB]",
@@ -182,12 +189,13 @@ def plot(rows, path):
                 ("run --mcap", [(d, m) for d, _, m in rec], COLOURS[1], False)], True, False, xr, mr)
     na = [(f(r["axes"]), f(r["wall_s"]), f(r["peak_rss_mb"]), f(r["cpu_s"])) for r in axes]
     ar = (0, 6.5)
-    wr = (0, max(w for _, w, _, _ in na) * 1.25)
-    n_last, w_n, _, _ = max(na)
-    s += panel(0, H, f"Wall time against axis count ({fmt(f(axes[0]['duration_s']))} s simulated)",
-               "axes", "wall time [s]",
-               [("run", [(n, w) for n, w, _, _ in na], COLOURS[0], False),
-                ("∝ axes", [(0, 0), (6.5, w_n * 6.5 / n_last)], "#888", True)],
+    wr = (0, max(max(w, c) for _, w, _, c in na) * 1.25)
+    n_last, _, _, c_n = max(na)
+    s += panel(0, H, f"Time against axis count ({fmt(f(axes[0]['duration_s']))} s simulated)",
+               "axes", "time [s]",
+               [("run, CPU", [(n, c) for n, _, _, c in na], COLOURS[0], False),
+                ("run, wall (shared host)", [(n, w) for n, w, _, _ in na], COLOURS[2], False),
+                ("∝ axes", [(0, 0), (6.5, c_n * 6.5 / n_last)], "#888", True)],
                False, False, ar, wr, xticks=[1, 2, 3, 4, 5, 6])
     s += panel(W, H, "Peak memory against axis count", "axes", "peak RSS [MB]",
                [("run", [(n, m) for n, _, m, _ in na], COLOURS[0], False)],
