@@ -146,3 +146,27 @@ fn a_directory_is_not_an_output_file() {
     assert_eq!(entries(&dir.join("sub")), Vec::<String>::new());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn mcap_only_flags_without_mcap_or_out_of_range_exit_2_at_once() {
+    let dir = scratch_dir("mcap-only-flags");
+    for (flags, mentions) in [
+        (&["--tf-every", "5"][..], &["--tf-every", "add --mcap"][..]),
+        (
+            &["--mcap-zstd-level", "-3"],
+            &["--mcap-zstd-level", "add --mcap"],
+        ),
+        (
+            &["--mcap", "run.mcap", "--mcap-zstd-level", "20"],
+            &["--mcap-zstd-level", "-7..=19"],
+        ),
+        (
+            &["--mcap", "run.mcap", "--mcap-zstd-level", "-8"],
+            &["--mcap-zstd-level", "-7..=19"],
+        ),
+    ] {
+        let (out, elapsed) = run_timed(&dir, flags);
+        assert_bad_input(&out, elapsed, mentions);
+    }
+    assert!(entries(&dir).is_empty(), "{:?}", entries(&dir));
+}
