@@ -409,7 +409,7 @@ mod tests {
             state ^= state << 13;
             state ^= state >> 7;
             state ^= state << 17;
-            if state % 7 == 0 {
+            if state.is_multiple_of(7) {
                 AWKWARD[(state >> 8) as usize % AWKWARD.len()]
             } else {
                 // Random mantissa, exponent over ±40 decades.
