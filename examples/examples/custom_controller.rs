@@ -65,10 +65,6 @@ impl Controller for PiFeedforward {
     fn reset(&mut self) {
         self.integral_m_s = 0.0;
     }
-
-    fn clone_box(&self) -> Box<dyn Controller> {
-        Box::new(self.clone())
-    }
 }
 
 fn main() -> Result<(), Error> {

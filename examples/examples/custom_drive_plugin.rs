@@ -117,10 +117,6 @@ impl DriveScheme for Burst {
     fn reset(&mut self) {
         self.accumulator = 0.0;
     }
-
-    fn clone_box(&self) -> Box<dyn DriveScheme> {
-        Box::new(self.clone())
-    }
 }
 
 /// The stage: one PILine axis (the values of `stages/piline-single-axis.toml`: Table I

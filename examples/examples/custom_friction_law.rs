@@ -88,10 +88,6 @@ impl FrictionLaw for TanhCoulomb {
     fn state(&self) -> Real {
         0.0
     }
-
-    fn clone_box(&self) -> Box<dyn FrictionLaw> {
-        Box::new(self.clone())
-    }
 }
 
 fn main() -> Result<(), Error> {

@@ -114,10 +114,6 @@ impl MotorModel for VoiceCoil {
             doc: "acceleration at full force, F_max / m",
         }]
     }
-
-    fn clone_box(&self) -> Box<dyn MotorModel> {
-        Box::new(self.clone())
-    }
 }
 
 fn main() -> Result<(), Error> {

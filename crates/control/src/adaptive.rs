@@ -270,10 +270,6 @@ impl Controller for AdaptivePid {
     fn reset(&mut self) {
         self.state.reset();
     }
-
-    fn clone_box(&self) -> Box<dyn Controller> {
-        Box::new(self.clone())
-    }
 }
 
 #[cfg(test)]

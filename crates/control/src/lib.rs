@@ -12,7 +12,7 @@ use resodrive_core::{ParamError, Real, Setpoint};
 
 /// A discrete position controller at the servo rate.
 #[typetag::serde(tag = "type")]
-pub trait Controller: std::fmt::Debug + Send + Sync {
+pub trait Controller: resodrive_core::Plugin {
     /// Effort u ∈ [−1, 1] for this servo cycle from the setpoint and the encoder reading
     /// `measured_m` [m]; `period_s` is the servo period T_servo [s] (> 0).
     fn effort(&mut self, setpoint: &Setpoint, measured_m: Real, period_s: Real) -> Real;
@@ -22,16 +22,9 @@ pub trait Controller: std::fmt::Debug + Send + Sync {
 
     /// Clears integrator and derivative memory.
     fn reset(&mut self);
-
-    /// A boxed copy.
-    fn clone_box(&self) -> Box<dyn Controller>;
 }
 
 // A `controller` table in the stage schema: one of the registered plugins, by `type`.
 resodrive_core::plugin_family_json_schema!(Controller, "controller");
 
-impl Clone for Box<dyn Controller> {
-    fn clone(&self) -> Self {
-        self.clone_box()
-    }
-}
+resodrive_core::dyn_clone::clone_trait_object!(Controller);

@@ -453,10 +453,6 @@ impl Controller for Pid {
     fn reset(&mut self) {
         self.state.reset();
     }
-
-    fn clone_box(&self) -> Box<dyn Controller> {
-        Box::new(self.clone())
-    }
 }
 
 #[cfg(test)]

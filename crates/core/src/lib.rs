@@ -17,6 +17,19 @@ pub use error::{Error, InputError, ParamError, Validate};
 pub use trace::{AxisFrame, SubstepFrame, TraceSink};
 pub use waveform::{Electrode, MAX_TONES, ModeDirection, Tone, WaveShape, Waveform};
 
+/// What every plugin is, whatever its family (friction law, drive scheme, controller, motor
+/// family): debuggable, sendable between threads, and clonable behind a `Box<dyn …>` (a stage
+/// is cloned per axis and per batch member). Every `Clone + Debug + Send + Sync` type is a
+/// plugin: there is nothing to write but `#[derive(Clone, Debug)]`. Each family's trait names
+/// `Plugin` as its supertrait and adds only the methods that are its job; its boxes clone
+/// through [`dyn_clone::clone_trait_object!`].
+pub trait Plugin: dyn_clone::DynClone + std::fmt::Debug + Send + Sync {}
+
+impl<T: Clone + std::fmt::Debug + Send + Sync> Plugin for T {}
+
+/// Re-exported so a plugin family's crate clones its boxes without its own dependency.
+pub use dyn_clone;
+
 /// The one floating-point type of the simulator (SI units throughout).
 pub type Real = f64;
 

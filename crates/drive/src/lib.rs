@@ -21,7 +21,7 @@ use resodrive_core::{ParamError, Real};
 /// Tones are functions of absolute time, so a scheme sets each tone's phase relative to
 /// t = 0, never to the cycle start: that keeps phases continuous across cycles.
 #[typetag::serde(tag = "type")]
-pub trait DriveScheme: std::fmt::Debug + Send + Sync {
+pub trait DriveScheme: resodrive_core::Plugin {
     /// The waveform for servo cycle `cycle` (which starts at `clock.cycle_start_s(cycle)`)
     /// for effort `effort` ∈ [−1, 1] (the caller clamps). `max_amplitude_n` is a_max, the
     /// tip-force amplitude at full voltage [N] (a property of the motor).
@@ -55,16 +55,9 @@ pub trait DriveScheme: std::fmt::Debug + Send + Sync {
 
     /// Returns any internal state to its initial value.
     fn reset(&mut self) {}
-
-    /// A boxed copy.
-    fn clone_box(&self) -> Box<dyn DriveScheme>;
 }
 
 // A `drive` table in the stage schema: one of the registered plugins, by `type`.
 resodrive_core::plugin_family_json_schema!(DriveScheme, "drive");
 
-impl Clone for Box<dyn DriveScheme> {
-    fn clone(&self) -> Self {
-        self.clone_box()
-    }
-}
+resodrive_core::dyn_clone::clone_trait_object!(DriveScheme);

@@ -179,8 +179,4 @@ impl FrictionLaw for Dahl {
     fn state(&self) -> Real {
         self.z
     }
-
-    fn clone_box(&self) -> Box<dyn FrictionLaw> {
-        Box::new(self.clone())
-    }
 }

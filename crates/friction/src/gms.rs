@@ -277,10 +277,6 @@ impl FrictionLaw for Gms {
             self.z.iter().sum::<Real>() / self.z.len() as Real
         }
     }
-
-    fn clone_box(&self) -> Box<dyn FrictionLaw> {
-        Box::new(self.clone())
-    }
 }
 
 #[cfg(test)]

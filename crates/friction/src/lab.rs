@@ -91,7 +91,7 @@ fn kinematic_input(velocity_m_s: Real, normal_load_n: Real, dt_s: Real) -> Conta
 pub fn probe_scales(law: &dyn FrictionLaw, normal_load_n: Real) -> LawScales {
     const PROBE_VELOCITY_M_S: Real = 1e-9;
     const PROBE_STEP_S: Real = 1e-6;
-    let mut probe = law.clone_box();
+    let mut probe = resodrive_core::dyn_clone::clone_box(law);
     probe.reset();
     probe.step(&kinematic_input(
         PROBE_VELOCITY_M_S,
@@ -263,7 +263,7 @@ impl Centering {
 /// mean over a step a millionth of `input.dt_s` long, on a copy. Used for the first and
 /// last rows, which have no step on one side.
 fn instantaneous(law: &dyn FrictionLaw, input: &ContactInput) -> Real {
-    let mut copy = law.clone_box();
+    let mut copy = resodrive_core::dyn_clone::clone_box(law);
     copy.step(&ContactInput {
         dt_s: input.dt_s * 1e-6,
         ..*input

@@ -73,7 +73,7 @@ impl ContactOutput {
 /// `Any` lets a motor model recognise the built-in laws behind a `&mut dyn FrictionLaw`
 /// and run its substep loop monomorphized for them (no virtual call per substep).
 #[typetag::serde(tag = "type")]
-pub trait FrictionLaw: std::fmt::Debug + Send + Sync + std::any::Any {
+pub trait FrictionLaw: resodrive_core::Plugin + std::any::Any {
     /// Advances the law's state over one step and returns the friction force.
     ///
     /// The caller guarantees `dt_s > 0`, `mass_kg > 0`, `normal_load_n ≥ 0`.
@@ -99,9 +99,6 @@ pub trait FrictionLaw: std::fmt::Debug + Send + Sync + std::any::Any {
     /// deflection; Coulomb/Stribeck: 1 when stuck, 0 when sliding).
     fn state(&self) -> Real;
 
-    /// A boxed copy (laws are cloned per axis and per batch member).
-    fn clone_box(&self) -> Box<dyn FrictionLaw>;
-
     /// Karnopp holding at rest: `Some(F_s)` [N] if, from rest (`v = 0`) under
     /// `normal_load_n`, [`FrictionLaw::step`] returns `friction = applied` with `stuck = true`
     /// whenever `|applied| ≤ F_s`, and such a step after another leaves the law as it was;
@@ -120,8 +117,4 @@ pub trait FrictionLaw: std::fmt::Debug + Send + Sync + std::any::Any {
 // A `friction` table in the stage schema: one of the registered plugins, by `type`.
 resodrive_core::plugin_family_json_schema!(FrictionLaw, "friction");
 
-impl Clone for Box<dyn FrictionLaw> {
-    fn clone(&self) -> Self {
-        self.clone_box()
-    }
-}
+resodrive_core::dyn_clone::clone_trait_object!(FrictionLaw);

@@ -393,10 +393,6 @@ impl FrictionLaw for LuGre {
     fn state(&self) -> Real {
         self.z
     }
-
-    fn clone_box(&self) -> Box<dyn FrictionLaw> {
-        Box::new(self.clone())
-    }
 }
 
 #[cfg(test)]

@@ -129,10 +129,6 @@ impl FrictionLaw for Stribeck {
         if self.stuck { 1.0 } else { 0.0 }
     }
 
-    fn clone_box(&self) -> Box<dyn FrictionLaw> {
-        Box::new(self.clone())
-    }
-
     // Karnopp at rest (`karnopp_step`): held while |applied| ≤ μs N, friction = applied,
     // and the only state, `stuck`, is already true after one held step.
     #[inline(always)]

@@ -103,7 +103,7 @@ impl SubstepProbe for () {
 /// [`MotorModel::reset`] with the run's seed, then [`MotorModel::integrate_cycle`] once per
 /// servo cycle. It never allocates after `reset`.
 #[typetag::serde(tag = "type")]
-pub trait MotorModel: std::fmt::Debug + Send + Sync {
+pub trait MotorModel: resodrive_core::Plugin {
     /// Integrates the axis over servo cycle `input.cycle` under the (held) `waveform`,
     /// advancing `state` (slider position and velocity) and the motor's own state.
     fn integrate_cycle(
@@ -143,21 +143,17 @@ pub trait MotorModel: std::fmt::Debug + Send + Sync {
     fn reset(&mut self, seed: u64);
 
     /// Derived quantities for `inspect`, for an axis of `moving_mass_kg` with drive contact
-    /// friction `drive_friction`.
-    fn figures(&self, moving_mass_kg: Real, drive_friction: &dyn FrictionLaw) -> Vec<Figure>;
-
-    /// A boxed copy.
-    fn clone_box(&self) -> Box<dyn MotorModel>;
+    /// friction `drive_friction` (default: none).
+    fn figures(&self, moving_mass_kg: Real, drive_friction: &dyn FrictionLaw) -> Vec<Figure> {
+        let _ = (moving_mass_kg, drive_friction);
+        Vec::new()
+    }
 }
 
 // A `motor` table in the stage schema: one of the registered plugins, by `type`.
 resodrive_core::plugin_family_json_schema!(MotorModel, "motor");
 
-impl Clone for Box<dyn MotorModel> {
-    fn clone(&self) -> Self {
-        self.clone_box()
-    }
-}
+resodrive_core::dyn_clone::clone_trait_object!(MotorModel);
 
 /// The refusal of a drive whose waveform shape the motor cannot read, or `None` when it
 /// can: names the motor, the drive (`drive_name`, its plugin name) and the shapes the

@@ -243,10 +243,6 @@ impl DriveScheme for Dsdf {
         }
         Ok(())
     }
-
-    fn clone_box(&self) -> Box<dyn DriveScheme> {
-        Box::new(self.clone())
-    }
 }
 
 #[cfg(test)]

@@ -359,10 +359,6 @@ impl Controller for LugreCompensated {
         self.feedback.reset();
         self.state = CompensatorState::default();
     }
-
-    fn clone_box(&self) -> Box<dyn Controller> {
-        Box::new(self.clone())
-    }
 }
 
 #[cfg(test)]

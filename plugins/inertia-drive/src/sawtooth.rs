@@ -186,8 +186,4 @@ impl DriveScheme for Sawtooth {
     fn reset(&mut self) {
         self.held = Held::default();
     }
-
-    fn clone_box(&self) -> Box<dyn DriveScheme> {
-        Box::new(self.clone())
-    }
 }

@@ -443,8 +443,4 @@ impl MotorModel for InertiaStack {
             },
         ]
     }
-
-    fn clone_box(&self) -> Box<dyn MotorModel> {
-        Box::new(self.clone())
-    }
 }

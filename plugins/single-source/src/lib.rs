@@ -84,10 +84,6 @@ impl DriveScheme for SingleSource {
         ParamError::positive("f1_hz", self.f1_hz)?;
         ParamError::finite("phase_rad", self.phase_rad)
     }
-
-    fn clone_box(&self) -> Box<dyn DriveScheme> {
-        Box::new(self.clone())
-    }
 }
 
 #[cfg(test)]

@@ -209,10 +209,6 @@ impl DriveScheme for TwoSourcePhase {
         ParamError::in_range("amplitude_balance", self.amplitude_balance, 0.0, 1.0)?;
         ParamError::in_range("level_at_zero_effort", self.level_at_zero_effort, 0.0, 1.0)
     }
-
-    fn clone_box(&self) -> Box<dyn DriveScheme> {
-        Box::new(self.clone())
-    }
 }
 
 /// `Im(X Ȳ)` of the crate docs for a command [N²]: the handedness of the tip's ellipse,

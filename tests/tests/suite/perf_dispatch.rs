@@ -199,9 +199,6 @@ impl FrictionLaw for NoShortcut {
     fn state(&self) -> Real {
         self.0.state()
     }
-    fn clone_box(&self) -> Box<dyn FrictionLaw> {
-        Box::new(self.clone())
-    }
 }
 
 /// Held runs (a Karnopp drive contact holding the slider from rest, the substeps taken

@@ -819,8 +819,4 @@ impl MotorModel for ResonantPlate {
         }
         figures
     }
-
-    fn clone_box(&self) -> Box<dyn MotorModel> {
-        Box::new(self.clone())
-    }
 }
