@@ -124,6 +124,77 @@ pub enum Trajectory {
     },
 }
 
+/// A move of one axis from rest at 0, given at the slider in mm as the `run` and `sweep`
+/// flags give it (the one-axis moves of [`SliderMove::joint_trajectories`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SliderMove {
+    /// Hold at 0.
+    Hold,
+    /// Accelerate from rest at `acceleration_mm_s2` [mm/s², > 0] to `velocity_mm_s` [mm/s]
+    /// (the paper's constant-velocity runs: 0.001–1 mm/s), then cruise.
+    Ramp {
+        /// Cruise velocity [mm/s] (either sign).
+        velocity_mm_s: Real,
+        /// Ramp acceleration [mm/s²] (> 0; 100 in the presets' runs).
+        acceleration_mm_s2: Real,
+    },
+    /// `amplitude_mm` · sin(2π `frequency_hz` t) about 0 (the paper's sine runs: 0.1 and
+    /// 1 mm at 1 Hz).
+    Sine {
+        /// Amplitude [mm].
+        amplitude_mm: Real,
+        /// Frequency [Hz].
+        frequency_hz: Real,
+    },
+}
+
+impl SliderMove {
+    /// The joint trajectories of a stage of `n_axes` axes in which axis `moving` makes this
+    /// move and every other axis holds 0, and the default settle time [s]: 20 ms, plus the
+    /// ramp's duration for a ramp. `joint_scale_m` is the moving axis' joint-to-slider scale
+    /// (1 for a linear axis, its friction-ring radius [m] for a rotary one): the move is at
+    /// the slider, so a rotary axis' mm are arc length at its ring and its joint trajectory,
+    /// in rad, is the move over the radius.
+    pub fn joint_trajectories(
+        &self,
+        n_axes: usize,
+        moving: usize,
+        joint_scale_m: Real,
+    ) -> (Vec<Trajectory>, Real) {
+        let mut out = vec![Trajectory::Hold { position_m: 0.0 }; n_axes];
+        let to_joint = |mm: Real| mm * 1e-3 / joint_scale_m;
+        let mut settle_s = 0.02;
+        match *self {
+            SliderMove::Hold => {}
+            SliderMove::Ramp {
+                velocity_mm_s,
+                acceleration_mm_s2,
+            } => {
+                let velocity = to_joint(velocity_mm_s);
+                let acceleration = to_joint(acceleration_mm_s2);
+                out[moving] = Trajectory::Ramp {
+                    start_m: 0.0,
+                    velocity_m_s: velocity,
+                    acceleration_m_s2: acceleration,
+                };
+                settle_s += velocity.abs() / acceleration;
+            }
+            SliderMove::Sine {
+                amplitude_mm,
+                frequency_hz,
+            } => {
+                out[moving] = Trajectory::Sine {
+                    centre_m: 0.0,
+                    amplitude_m: to_joint(amplitude_mm),
+                    frequency_hz,
+                    phase_rad: 0.0,
+                };
+            }
+        }
+        (out, settle_s)
+    }
+}
+
 /// The two axis trajectories of a circle of `radius_m` [m] about `centre_m` = (x, y) [m],
 /// run counter-clockwise at `frequency_hz` [Hz] revolutions per second:
 /// x = cx + r cos(2πft), y = cy + r sin(2πft), for every t.

@@ -21,7 +21,7 @@ use crate::params::{Ordered, canonical};
 use resodrive_core::{Error, Real};
 use resodrive_sim::experiment::RunSpec;
 use resodrive_sim::stage::{LoadedStage, StageConfig, parse_stage};
-use resodrive_sim::trajectory::Trajectory;
+use resodrive_sim::trajectory::SliderMove;
 use serde::Deserialize;
 use serde_json::Value;
 
@@ -491,31 +491,19 @@ pub fn run_spec(
         })?,
         None => 0,
     };
-    let mut trajectories = vec![Trajectory::Hold { position_m: 0.0 }; stage.axes.len()];
-    // Flags are at the slider: a rotary axis' mm are arc length at its friction ring.
-    let scale = stage.axes[moving].joint_scale_m();
-    let accel = e.acceleration_mm_s2 * 1e-3 / scale;
-    let mut settle = 0.02;
-    match e.trajectory {
-        TrajectoryKind::Hold => {}
-        TrajectoryKind::Ramp => {
-            let v = e.velocity_mm_s * 1e-3 / scale;
-            trajectories[moving] = Trajectory::Ramp {
-                start_m: 0.0,
-                velocity_m_s: v,
-                acceleration_m_s2: accel,
-            };
-            settle += v.abs() / accel;
-        }
-        TrajectoryKind::Sine => {
-            trajectories[moving] = Trajectory::Sine {
-                centre_m: 0.0,
-                amplitude_m: e.amplitude_mm * 1e-3 / scale,
-                frequency_hz: e.frequency_hz,
-                phase_rad: 0.0,
-            };
-        }
-    }
+    let single = match e.trajectory {
+        TrajectoryKind::Hold => SliderMove::Hold,
+        TrajectoryKind::Ramp => SliderMove::Ramp {
+            velocity_mm_s: e.velocity_mm_s,
+            acceleration_mm_s2: e.acceleration_mm_s2,
+        },
+        TrajectoryKind::Sine => SliderMove::Sine {
+            amplitude_mm: e.amplitude_mm,
+            frequency_hz: e.frequency_hz,
+        },
+    };
+    let (trajectories, settle) =
+        single.joint_trajectories(stage.axes.len(), moving, stage.axes[moving].joint_scale_m());
     let settle = e.settle_s.unwrap_or(settle);
     if !(settle.is_finite() && settle >= 0.0 && settle < e.duration_s) {
         return Err((

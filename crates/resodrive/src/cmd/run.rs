@@ -201,31 +201,22 @@ pub fn trajectories(
         })?,
         None => 0,
     };
-    let mut out = vec![Trajectory::Hold { position_m: 0.0 }; n];
-    // Flags are at the slider: a rotary axis' mm are arc length at its friction ring, so
-    // its trajectory (in rad) is the flag over the ring radius.
-    let scale = stage.axes[moving].joint_scale_m();
-    let accel = t.acceleration_mm_s2 * 1e-3 / scale;
-    let mut settle = 0.02;
+    use resodrive::sim::trajectory::SliderMove;
+    let single = match t.trajectory {
+        Kind::Ramp => SliderMove::Ramp {
+            velocity_mm_s: t.velocity_mm_s,
+            acceleration_mm_s2: t.acceleration_mm_s2,
+        },
+        Kind::Sine => SliderMove::Sine {
+            amplitude_mm: t.amplitude_mm,
+            frequency_hz: t.frequency_hz,
+        },
+        Kind::Hold | Kind::Circle | Kind::Csv => SliderMove::Hold,
+    };
+    let (mut out, settle) =
+        single.joint_trajectories(n, moving, stage.axes[moving].joint_scale_m());
     match t.trajectory {
-        Kind::Hold => {}
-        Kind::Ramp => {
-            let v = t.velocity_mm_s * 1e-3 / scale;
-            out[moving] = Trajectory::Ramp {
-                start_m: 0.0,
-                velocity_m_s: v,
-                acceleration_m_s2: accel,
-            };
-            settle += v.abs() / accel;
-        }
-        Kind::Sine => {
-            out[moving] = Trajectory::Sine {
-                centre_m: 0.0,
-                amplitude_m: t.amplitude_mm * 1e-3 / scale,
-                frequency_hz: t.frequency_hz,
-                phase_rad: 0.0,
-            };
-        }
+        Kind::Hold | Kind::Ramp | Kind::Sine => {}
         Kind::Circle => {
             if n < 2 {
                 return Err(bad(
