@@ -11,12 +11,7 @@
 
 use resodrive::control::Controller;
 use resodrive::core::{Error, ParamError, Real, Setpoint};
-use resodrive::sim::experiment::{self, RunSpec};
-use resodrive::sim::stage::load_stage;
-use resodrive::sim::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 /// PI with velocity feedforward, registered as `type = "pi_feedforward"`.
 ///
@@ -69,7 +64,6 @@ impl Controller for PiFeedforward {
 
 fn main() -> Result<(), Error> {
     resodrive::link_plugins();
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../stages/piline-single-axis.toml");
     let controllers = [
         ("adaptive_pid (the file's)", vec![]),
         (
@@ -80,39 +74,6 @@ fn main() -> Result<(), Error> {
             ],
         ),
     ];
-    println!(
-        "{:<26} {:>14} {:>14} {:>16}",
-        "controller", "max error nm", "rms error nm", "mean v mm/s"
-    );
-    for (label, overrides) in controllers {
-        let stage = load_stage(&file, &overrides)?;
-        let velocity_m_s = 0.1e-3;
-        let spec = RunSpec {
-            trajectories: vec![Trajectory::Ramp {
-                start_m: 0.0,
-                velocity_m_s,
-                acceleration_m_s2: 0.1,
-            }],
-            duration_s: 0.1,
-            settle_s: 0.02 + velocity_m_s / 0.1,
-            seed: 0,
-        };
-        let outcome = experiment::run(
-            &stage.config,
-            &spec,
-            &mut (),
-            &mut |_, _| {},
-            &AtomicBool::new(false),
-        );
-        let s = outcome.axis_summary(0);
-        println!(
-            "{label:<26} {:>14.1} {:>14.1} {:>16.6}",
-            s.max_abs_error_nm, s.rms_error_nm, s.mean_velocity_mm_s
-        );
-        assert!(
-            (s.mean_velocity_mm_s - velocity_m_s * 1e3).abs() < 0.2 * velocity_m_s * 1e3,
-            "{label}: the slider does not follow"
-        );
-    }
-    Ok(())
+    // Either moves the slider at the commanded speed.
+    resodrive_examples::ramp_on_single_axis("controller", &controllers)
 }

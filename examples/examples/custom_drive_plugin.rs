@@ -20,9 +20,7 @@ use resodrive::drive::{
 };
 use resodrive::sim::experiment::{self, RunSpec};
 use resodrive::sim::stage::parse_stage;
-use resodrive::sim::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::AtomicBool;
 
 /// Pulse-density ("burst") drive of a resonant-plate motor: one oblique tone at f1 whose
 /// amplitude is either 0 or `burst_effort·a_max` below `burst_effort`, `|u|·a_max` above.
@@ -172,23 +170,8 @@ fn main() -> Result<(), Error> {
         ] {
             let stage = parse_stage(STAGE, "burst.toml", &overrides)?;
             let velocity_m_s = velocity_mm_s * 1e-3;
-            let spec = RunSpec {
-                trajectories: vec![Trajectory::Ramp {
-                    start_m: 0.0,
-                    velocity_m_s,
-                    acceleration_m_s2: 0.1,
-                }],
-                duration_s: 0.5,
-                settle_s: 0.02 + velocity_m_s / 0.1,
-                seed: 0,
-            };
-            let outcome = experiment::run(
-                &stage.config,
-                &spec,
-                &mut (),
-                &mut |_, _| {},
-                &AtomicBool::new(false),
-            );
+            let spec = RunSpec::ramp(velocity_m_s, 0.1, 0.5, 0.02 + velocity_m_s / 0.1);
+            let outcome = experiment::run_quietly(&stage.config, &spec);
             assert_eq!(outcome.drive, label);
             let s = outcome.axis_summary(0);
             println!(

@@ -19,11 +19,9 @@ use resodrive::motor::{
 };
 use resodrive::sim::experiment::{self, RunSpec};
 use resodrive::sim::stage::load_stage;
-use resodrive::sim::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
 use std::cell::Cell;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 /// A voice-coil motor, registered as `type = "voice_coil"`.
 ///
@@ -132,23 +130,8 @@ fn main() -> Result<(), Error> {
     );
     for velocity_mm_s in [0.01, 0.1, 1.0] {
         let velocity_m_s = velocity_mm_s * 1e-3;
-        let spec = RunSpec {
-            trajectories: vec![Trajectory::Ramp {
-                start_m: 0.0,
-                velocity_m_s,
-                acceleration_m_s2: 0.1,
-            }],
-            duration_s: 0.1,
-            settle_s: 0.02 + velocity_m_s / 0.1,
-            seed: 0,
-        };
-        let outcome = experiment::run(
-            &stage.config,
-            &spec,
-            &mut (),
-            &mut |_, _| {},
-            &AtomicBool::new(false),
-        );
+        let spec = RunSpec::ramp(velocity_m_s, 0.1, 0.1, 0.02 + velocity_m_s / 0.1);
+        let outcome = experiment::run_quietly(&stage.config, &spec);
         let s = outcome.axis_summary(0);
         println!(
             "{:<12} {velocity_mm_s:>10} {:>14.1} {:>14.1} {:>16.6}",

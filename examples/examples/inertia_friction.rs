@@ -11,11 +11,9 @@
 use resodrive::core::{Real, ServoClock};
 use resodrive::friction::FrictionLaw;
 use resodrive::plugins::inertia_drive::{InertiaStack, OpenLoop, Sawtooth};
-use resodrive::sim::experiment::{RunSpec, run};
+use resodrive::sim::experiment::{RunSpec, run_quietly};
 use resodrive::sim::stage::load_stage;
-use resodrive::sim::trajectory::Trajectory;
 use std::path::PathBuf;
-use std::sync::atomic::AtomicBool;
 
 /// The three contact laws, as `--set` values for `x.friction` (same μs, μd; Stribeck velocity
 /// 1 mm/s; LuGre bristles σ0 = 1e7 N/m, σ1 = 100 N s/m ≈ 2·sqrt(σ0 m_e)/2 for the 1 g element).
@@ -107,23 +105,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let f = ol.drive.frequency_hz;
         let open = ol.measure(1.0, (0.02 * f) as usize, 40);
         let stage = load_stage(&stage_path(), &[format!("x.friction={table}")])?;
-        let spec = RunSpec {
-            trajectories: vec![Trajectory::Ramp {
-                start_m: 0.0,
-                velocity_m_s: v,
-                acceleration_m_s2: 1.0,
-            }],
-            duration_s,
-            settle_s: 0.05,
-            seed: 1,
-        };
-        let out = run(
-            &stage.config,
-            &spec,
-            &mut (),
-            &mut |_, _| {},
-            &AtomicBool::new(false),
-        );
+        let spec = RunSpec::ramp(v, 1.0, duration_s, 0.05).with_seed(1);
+        let out = run_quietly(&stage.config, &spec);
         let s = out.axis_summary(0);
         println!(
             "{:<9} {:>16.2} {:>18.3} {:>14.5} {:>14.1} {:>14.1}",

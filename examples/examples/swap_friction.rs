@@ -10,9 +10,7 @@
 use resodrive::core::{Error, Real};
 use resodrive::sim::experiment::{self, RunSpec};
 use resodrive::sim::stage::load_stage;
-use resodrive::sim::trajectory::Trajectory;
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 /// Commanded velocity [m/s]: 0.025 mm/s (MODEL.md §7: single source ≈ 500 nm, DSDF < 10 nm
 /// on the real stage).
@@ -71,23 +69,8 @@ fn main() -> Result<(), Error> {
             let mut overrides: Vec<String> = friction.iter().map(|s| s.to_string()).collect();
             overrides.push(format!("x.drive.type={drive}"));
             let stage = load_stage(&stage_file, &overrides)?;
-            let spec = RunSpec {
-                trajectories: vec![Trajectory::Ramp {
-                    start_m: 0.0,
-                    velocity_m_s: VELOCITY_M_S,
-                    acceleration_m_s2: ACCELERATION_M_S2,
-                }],
-                duration_s: DURATION_S,
-                settle_s: SETTLE_S,
-                seed: 0,
-            };
-            let outcome = experiment::run(
-                &stage.config,
-                &spec,
-                &mut (),
-                &mut |_, _| {},
-                &AtomicBool::new(false),
-            );
+            let spec = RunSpec::ramp(VELOCITY_M_S, ACCELERATION_M_S2, DURATION_S, SETTLE_S);
+            let outcome = experiment::run_quietly(&stage.config, &spec);
             let s = outcome.axis_summary(0);
             println!(
                 "{law:<10} {drive:<14} {:>14.1} {:>14.1} {:>18.6} {:>8.3}",

@@ -29,6 +29,35 @@ pub struct RunSpec {
     pub seed: u64,
 }
 
+impl RunSpec {
+    /// A one-axis stage's ramp from rest at 0 to `velocity_m_s` [m/s] at `acceleration_m_s2`
+    /// [m/s², > 0], run for `duration_s` [s] with the statistics from `settle_s` [s], seed 0:
+    /// the constant-velocity run the examples and most tests make.
+    pub fn ramp(
+        velocity_m_s: Real,
+        acceleration_m_s2: Real,
+        duration_s: Real,
+        settle_s: Real,
+    ) -> Self {
+        RunSpec {
+            trajectories: vec![Trajectory::Ramp {
+                start_m: 0.0,
+                velocity_m_s,
+                acceleration_m_s2,
+            }],
+            duration_s,
+            settle_s,
+            seed: 0,
+        }
+    }
+
+    /// This run with `seed` for every seeded quantity.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+}
+
 /// Per-cycle series of one axis, sampled at the end of every servo cycle.
 #[derive(Clone, Debug, Default)]
 pub struct AxisSeries {
@@ -443,6 +472,18 @@ pub fn run<S: TraceSink + ?Sized>(
         contour: None,
     };
     run_with(stage, spec, &options, sink, progress, stop)
+}
+
+/// Runs `spec` on `stage` as [`run`] does, with no sink, no progress report and nothing to
+/// stop it: the outcome alone, for a library caller, an example or a test.
+pub fn run_quietly(stage: &StageConfig, spec: &RunSpec) -> RunOutcome {
+    run(
+        stage,
+        spec,
+        &mut (),
+        &mut |_, _| {},
+        &AtomicBool::new(false),
+    )
 }
 
 /// Runs `spec` on `stage` as [`run`] does, keeping what `options` asks for: without the

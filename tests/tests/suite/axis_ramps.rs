@@ -9,8 +9,6 @@ use resodrive::core::Real;
 use resodrive::sim::experiment::{self, AxisSummary, RunSpec};
 use resodrive::sim::metrics;
 use resodrive::sim::stage::load_stage;
-use resodrive::sim::trajectory::Trajectory;
-use std::sync::atomic::AtomicBool;
 
 /// Acceleration limit of the ramp [m/s²] (the CLI's default 100 mm/s²): 1 mm/s is reached
 /// after 10 ms.
@@ -35,23 +33,14 @@ fn ramp_run(drive: &str, velocity_mm_s: Real, duration_s: Real) -> (AxisSummary,
     let overrides = vec![format!("x.drive.type={drive}")];
     let stage = load_stage(&common::piline_stage(), &overrides).unwrap_or_else(|e| panic!("{e}"));
     let velocity_m_s = velocity_mm_s * 1e-3;
-    let spec = RunSpec {
-        trajectories: vec![Trajectory::Ramp {
-            start_m: 0.0,
-            velocity_m_s,
-            acceleration_m_s2: ACCELERATION_M_S2,
-        }],
+    let spec = RunSpec::ramp(
+        velocity_m_s,
+        ACCELERATION_M_S2,
         duration_s,
-        settle_s: SETTLE_AFTER_ACCELERATION_S + velocity_m_s / ACCELERATION_M_S2,
-        seed: 1,
-    };
-    let outcome = experiment::run(
-        &stage.config,
-        &spec,
-        &mut (),
-        &mut |_, _| {},
-        &AtomicBool::new(false),
-    );
+        SETTLE_AFTER_ACCELERATION_S + velocity_m_s / ACCELERATION_M_S2,
+    )
+    .with_seed(1);
+    let outcome = experiment::run_quietly(&stage.config, &spec);
     assert!(!outcome.interrupted);
     assert_eq!(outcome.drive, drive);
     let summary = outcome.axis_summary(0);

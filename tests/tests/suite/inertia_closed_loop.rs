@@ -4,10 +4,8 @@
 use crate::inertia_support;
 
 use inertia_support::*;
-use resodrive::sim::experiment::{RunSpec, run};
+use resodrive::sim::experiment::{RunSpec, run_quietly};
 use resodrive::sim::stage::load_stage;
-use resodrive::sim::trajectory::Trajectory;
-use std::sync::atomic::AtomicBool;
 
 #[test]
 fn stage_file_loads_with_the_inertia_plugins() {
@@ -67,23 +65,8 @@ fn ramps_reach_the_commanded_mean_velocity() {
     // fall, a_d T_f² (33 nm here); the controller's own error must stay below that again.
     let ripple_m = mu_d * preload / mass * t_f * t_f;
     for &v in &[1e-5, 1e-4, 1e-3] {
-        let spec = RunSpec {
-            trajectories: vec![Trajectory::Ramp {
-                start_m: 0.0,
-                velocity_m_s: v,
-                acceleration_m_s2: 1.0,
-            }],
-            duration_s: 0.3,
-            settle_s: 0.05,
-            seed: 7,
-        };
-        let out = run(
-            config,
-            &spec,
-            &mut (),
-            &mut |_, _| {},
-            &AtomicBool::new(false),
-        );
+        let spec = RunSpec::ramp(v, 1.0, 0.3, 0.05).with_seed(7);
+        let out = run_quietly(config, &spec);
         let summary = out.axis_summary(0);
         let mean = summary.mean_velocity_mm_s * 1e-3;
         assert!((mean - v).abs() <= 0.05 * v, "v = {v}: mean {mean:e} m/s");
