@@ -33,31 +33,6 @@ fn spawn_run(dir: &Path, args: &[&str]) -> Child {
         .expect("start resodrive")
 }
 
-/// Sends `signal` (`TERM`, `HUP`, `KILL`, `INT`) with the system's `kill` (no `unsafe`).
-fn send(child: &Child, signal: &str) {
-    let status = Command::new("kill")
-        .args([&format!("-{signal}"), &child.id().to_string()])
-        .status()
-        .expect("run kill");
-    assert!(status.success(), "kill -{signal} {} failed", child.id());
-}
-
-/// Waits up to `limit` for the child; kills it and panics after that.
-fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::ExitStatus {
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().expect("try_wait") {
-            return status;
-        }
-        if start.elapsed() > limit {
-            child.kill().ok();
-            child.wait().ok();
-            panic!("{what}: still running after {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
 fn read_stderr(child: &mut Child) -> String {
     let mut text = String::new();
     child

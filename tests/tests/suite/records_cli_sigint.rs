@@ -7,35 +7,10 @@ use crate::records_cli_support;
 
 use records_cli_support::*;
 use std::io::Read;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 const DURATION_S: f64 = 60.0;
-
-/// Sends SIGINT with the system's `kill` (the workspace forbids `unsafe`, so no `libc::kill`).
-fn interrupt(child: &Child) {
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .expect("run kill -INT");
-    assert!(status.success(), "kill -INT {} failed", child.id());
-}
-
-/// Waits up to `limit` for the child; kills it and panics after that.
-fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::ExitStatus {
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().expect("try_wait") {
-            return status;
-        }
-        if start.elapsed() > limit {
-            child.kill().ok();
-            child.wait().ok();
-            panic!("{what}: still running after {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
 
 #[test]
 fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
@@ -90,7 +65,7 @@ fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
         !target.exists(),
         "the file is staged under .partial while running"
     );
-    interrupt(&child);
+    send(&child, "INT");
     let status = wait_for(&mut child, Duration::from_secs(60), "after SIGINT");
     let mut stderr = String::new();
     child

@@ -7,7 +7,8 @@ use crate::common;
 use resodrive::record::mcap::MessageStream;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 /// The stage every CLI record test runs: `stages/piline-single-axis.toml`.
 pub fn stage() -> PathBuf {
@@ -188,5 +189,31 @@ pub fn parse_wav(bytes: &[u8]) -> Wav {
             .chunks_exact(2)
             .map(|c| i16::from_le_bytes([c[0], c[1]]))
             .collect(),
+    }
+}
+
+/// Sends `signal` (`TERM`, `HUP`, `KILL`, `INT`) with the system's `kill` (the workspace
+/// forbids `unsafe`, so no `libc::kill`).
+pub fn send(child: &Child, signal: &str) {
+    let status = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .expect("run kill");
+    assert!(status.success(), "kill -{signal} {} failed", child.id());
+}
+
+/// Waits up to `limit` for the child; kills it and panics after that.
+pub fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::ExitStatus {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("try_wait") {
+            return status;
+        }
+        if start.elapsed() > limit {
+            child.kill().ok();
+            child.wait().ok();
+            panic!("{what}: still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
     }
 }
