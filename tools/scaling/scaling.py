@@ -190,12 +190,16 @@ def plot(rows, path):
     na = [(f(r["axes"]), f(r["wall_s"]), f(r["peak_rss_mb"]), f(r["cpu_s"])) for r in axes]
     ar = (0, 6.5)
     wr = (0, max(max(w, c) for _, w, _, c in na) * 1.25)
-    n_last, _, _, c_n = max(na)
+    # Least-squares line of the CPU time: a constant (start-up, the stack) plus a cost per axis.
+    xs, cs = [p[0] for p in na], [p[3] for p in na]
+    xm, cm = sum(xs) / len(xs), sum(cs) / len(cs)
+    slope = sum((x - xm) * (c - cm) for x, c in zip(xs, cs)) / sum((x - xm) ** 2 for x in xs)
+    fit = [(x, cm + slope * (x - xm)) for x in (0.5, 6.5)]
     s += panel(0, H, f"Time against axis count ({fmt(f(axes[0]['duration_s']))} s simulated)",
                "axes", "time [s]",
                [("run, CPU", [(n, c) for n, _, _, c in na], COLOURS[0], False),
                 ("run, wall (shared host)", [(n, w) for n, w, _, _ in na], COLOURS[2], False),
-                ("∝ axes", [(0, 0), (6.5, c_n * 6.5 / n_last)], "#888", True)],
+                (f"CPU fit: {cm - slope * xm:.2f} s + {slope:.3f} s an axis", fit, "#888", True)],
                False, False, ar, wr, xticks=[1, 2, 3, 4, 5, 6])
     s += panel(W, H, "Peak memory against axis count", "axes", "peak RSS [MB]",
                [("run", [(n, m) for n, _, m, _ in na], COLOURS[0], False)],
