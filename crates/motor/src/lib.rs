@@ -17,7 +17,9 @@ mod slider;
 mod texture;
 
 pub use modes::{ModeResonance, Modes};
-pub use resonant_plate::{AveragedTangential, ContactKind, NormalLoad, ResonantPlate};
+pub use resonant_plate::{
+    AveragedTangential, ContactKind, NormalLoad, ResonantPlate, RockingNormalLoad,
+};
 pub use slider::{Slider, SliderStep, TravelLimits};
 
 use resodrive_core::{AxisState, ParamError, Real, ServoClock, SubstepFrame, WaveShape, Waveform};

@@ -4,7 +4,9 @@
 //! tangential on the same electrode or oblique at f1 on the other, both electrodes at once;
 //! amplitude steps, silent cycles, electrode switches), mode Q and detuning, the five friction laws at
 //! the tip, a Coulomb or Stribeck guide, texture, scatter and direction asymmetry, the four
-//! readings of eq. 2 (the averaged one with either reading of a tangential-only tone), moving mass, external force, guide load and hard stops.
+//! readings of eq. 2 (the averaged one with either reading of a tangential-only tone), the
+//! rocking feeding the normal load or not (`rocking_normal_load`, either sign, spring rates
+//! 1e3–5e4 N/m), moving mass, external force, guide load and hard stops.
 //!
 //! Every substep's position, velocity, drive force, normal load, tip and guide friction and
 //! rocking angle, and every cycle's outputs, must agree within the bounds below. The fast
@@ -19,7 +21,10 @@
 //! allows 1.5e-11 N on 10 N), the carrier mean E·(1/π) against E/π (1 ulp), fused against
 //! unfused velocity updates, the cycle's rocking map (expm3, then n products summed in
 //! lanes) against a closed-form substep step, lane sums against running sums. So
-//! - forces agree within `FORCE_REL` of the force scale `a_max + 2F_p + |F_ext|`; the drive
+//! - forces agree within `FORCE_REL` of the force scale `a_max + 2F_p + |F_ext|`; with the
+//!   rocking feeding the load, the normal load in addition within `|dΔN/dθ|·δθ` (δθ the two
+//!   loops' rocking difference at the substep's start) and the drive friction within
+//!   `μ_max·level·|dΔN/dθ|·δθ` more; the drive
 //!   law's friction in addition within its sensitivity to the state it reads, which differs
 //!   between the loops by (δx, δv): `K_x δx + K_v δv` ([`law_sensitivity`]: bristle
 //!   stiffness, the texture's and scatter's slope, damping, the Stribeck slope);
@@ -49,7 +54,7 @@ use resodrive::core::{
 use resodrive::friction::FrictionLaw;
 use resodrive::motor::{
     AveragedTangential, Contacts, CycleInput, CycleOutput, ModeResonance, Modes, MotorModel,
-    NormalLoad, ResonantPlate, SubstepProbe, TravelLimits,
+    NormalLoad, ResonantPlate, RockingNormalLoad, SubstepProbe, TravelLimits,
 };
 
 /// Relative bound on forces, velocity and position (see the module docs).
@@ -85,6 +90,9 @@ struct Case {
     reading: NormalLoad,
     /// The averaged reading's `averaged_tangential = "dither"` (other readings: `summed`).
     dither: bool,
+    /// `rocking_normal_load` and the prestress springs' rate [N/m].
+    rocking_load: RockingNormalLoad,
+    spring_rate: Real,
     law: usize,
     stribeck_guide: bool,
     mu_static: Real,
@@ -153,9 +161,19 @@ fn case() -> impl Strategy<Value = Case> {
         ),
         any::<u64>(),
     );
-    (stage, load, any::<bool>(), any::<bool>()).prop_map(|(s, l, dither, both)| Case {
+    let rocking = (
+        prop_oneof![
+            2 => Just(RockingNormalLoad::Off),
+            1 => Just(RockingNormalLoad::Lever),
+            1 => Just(RockingNormalLoad::LeverMirrored)
+        ],
+        1e3..5e4,
+    );
+    (stage, load, any::<bool>(), any::<bool>(), rocking).prop_map(|(s, l, dither, both, r)| Case {
         reading: s.0,
         dither: dither && s.0 == NormalLoad::Averaged,
+        rocking_load: r.0,
+        spring_rate: r.1,
         law: s.1,
         stribeck_guide: s.2,
         mu_static: s.3,
@@ -231,6 +249,8 @@ fn motor(c: &Case) -> ResonantPlate {
     if c.dither {
         m.averaged_tangential = AveragedTangential::Dither;
     }
+    m.rocking_normal_load = c.rocking_load;
+    m.preload_spring_rate_n_per_m = c.spring_rate;
     m.modes = Modes {
         oblique: ModeResonance {
             resonance_hz: Some(c.f1_hz + c.detune_hz),
@@ -373,6 +393,11 @@ fn compare(c: &Case) -> Result<Worst, String> {
     let scale_angle = scale_f * fast.rocking_lever_m() / fast.rocking_stiffness_n_m_per_rad();
     let h = clock.substep_s();
     let sensitivity = law_sensitivity(c, scale_f);
+    // The load's and the drive friction's sensitivity to the rocking angle [N/rad]: dΔN/dθ,
+    // and that times the largest friction level μs·(1 + T + 4S + |a|) (GMS and Dahl: μs ≥ μd).
+    let load_slope = fast.rocking_load_slope_n_per_rad().abs();
+    let friction_slope =
+        load_slope * c.mu_static * (1.0 + c.texture + 4.0 * c.scatter + c.asymmetry.abs());
     // m/h [N s/m]: the stopping force's sensitivity to v of the Karnopp laws (Coulomb,
     // Stribeck; the guide's too, whose Stribeck slope is (0.005 − 0.003)·N·√2e^{−1/2}/v_s).
     let mass_per_h = c.mass_kg / h;
@@ -399,6 +424,9 @@ fn compare(c: &Case) -> Result<Worst, String> {
         // cycle start, where both loops start from 0).
         let (mut start_fast, mut start_ref) = (s_fast, s_ref);
         let mut guide_last: Real = 0.0;
+        // The rocking angles at each substep's start, and the largest difference in the cycle.
+        let (mut angle_fast, mut angle_ref) = (fast.rocking_state().0, reference.rocking_state().0);
+        let mut cycle_dtheta: Real = (angle_fast - angle_ref).abs();
         let o_fast = fast.integrate_cycle(
             &input,
             &w,
@@ -465,12 +493,15 @@ fn compare(c: &Case) -> Result<Worst, String> {
                 bound_f,
                 &mut worst.drive,
             )?;
+            let dtheta = (angle_fast - angle_ref).abs();
+            cycle_dtheta = cycle_dtheta.max(dtheta);
+            (angle_fast, angle_ref) = (a.vibrator_angle_rad, b.vibrator_angle_rad);
             check(
                 "normal load",
                 j,
                 a.normal_load_n,
                 b.normal_load_n,
-                bound_f,
+                bound_f + load_slope * dtheta,
                 &mut worst.normal,
             )?;
             // The law reads the substep's start state, which differs between the loops by
@@ -487,7 +518,11 @@ fn compare(c: &Case) -> Result<Worst, String> {
                 j,
                 a.friction_n,
                 b.friction_n,
-                bound_f + sensitivity.0 * dx + (sensitivity.1 + karnopp) * dv + guide_last,
+                bound_f
+                    + sensitivity.0 * dx
+                    + (sensitivity.1 + karnopp) * dv
+                    + guide_last
+                    + friction_slope * dtheta,
                 &mut worst.friction,
             )?;
             let drive_diff = (a.friction_n - b.friction_n).abs();
@@ -564,7 +599,8 @@ fn compare(c: &Case) -> Result<Worst, String> {
                 o_ref.reaction_force_n,
             ),
         ] {
-            check(what, n, a, b, bound_f, &mut worst.means)?;
+            let bound = bound_f + (load_slope + friction_slope) * cycle_dtheta;
+            check(what, n, a, b, bound, &mut worst.means)?;
         }
         check(
             "end angle",
@@ -757,6 +793,8 @@ fn any_case() -> Case {
     Case {
         reading: NormalLoad::Averaged,
         dither: false,
+        rocking_load: RockingNormalLoad::Off,
+        spring_rate: 5000.0,
         law: 0,
         stribeck_guide: false,
         mu_static: 0.3,
@@ -842,5 +880,119 @@ fn dither_reading_of_a_single_tone_is_the_summed_one() {
             (r - t).abs() <= 16.0 * Real::EPSILON * t.abs(),
             "{r} against {t}"
         );
+    }
+}
+
+/// The rocking feeding the normal load against its closed form. Silent drive (no tone:
+/// F_acx = F_acy = 0), the slider held by the tip against an external force F_ext
+/// (|F_ext| < μs N throughout), no guide load: the tip's force on the slider is −F_ext, so
+/// eq. 11 sees the constant moment `M = −F_ext (d − w/2)` from rest and θ follows its step
+/// response `θ(t) = θ_s [1 − e^{−ζω_n t}(cos ω_d t + ζω_n/ω_d sin ω_d t)]`, `θ_s = M/k_θ`.
+/// Each substep's normal load is eq. 1 at the tilt of its start, `N = 2F_p + ΔN(θ(jh))` with
+/// `ΔN = ∓2k_p l_p θ` (`"lever"`: −, `"lever_mirrored"`: +; `"off"`: exactly 2F_p), in the
+/// kernel and in the reference, within 1e-9 of |ΔN|'s swing. With F_ext < 0 the tip pushes
+/// the slider forward (M > 0, θ > 0), and `"lever"` unloads the tip.
+#[test]
+fn rocking_load_follows_the_held_tilt() {
+    let clock = ServoClock::new(20_000.0, 256);
+    let cycles = 100; // 5 ms: ω_n t ≈ 2.1 rad, past the first quarter swing
+    let f_ext = -2.0;
+    for setting in [
+        RockingNormalLoad::Off,
+        RockingNormalLoad::Lever,
+        RockingNormalLoad::LeverMirrored,
+    ] {
+        let mut plate = ResonantPlate::default();
+        plate.normal_load = NormalLoad::Averaged;
+        plate.rocking_normal_load = setting;
+        plate.validate(&clock).expect("a valid plate");
+        plate.reset(0);
+        let k = plate.rocking_stiffness_n_m_per_rad();
+        let omega_n = plate.omega_n_rad_s();
+        let zeta = plate.rocking_damping_ratio;
+        let omega_d = omega_n * (1.0 - zeta * zeta).sqrt();
+        let theta_s = -f_ext * plate.rocking_lever_m() / k;
+        let theta = |t: Real| {
+            theta_s
+                * (1.0
+                    - (-zeta * omega_n * t).exp()
+                        * ((omega_d * t).cos() + zeta * omega_n / omega_d * (omega_d * t).sin()))
+        };
+        let slope = 2.0 * plate.preload_spring_rate_n_per_m * plate.preload_lever_m;
+        let sign = match setting {
+            RockingNormalLoad::Off => 0.0,
+            RockingNormalLoad::Lever => -1.0,
+            RockingNormalLoad::LeverMirrored => 1.0,
+        };
+        assert_eq!(plate.rocking_load_slope_n_per_rad(), sign * slope);
+        let press = 2.0 * plate.preload_n;
+        let swing = 2.0 * slope * theta_s.abs();
+        let h = clock.substep_s();
+        let case = Case {
+            law: 0,
+            ..any_case()
+        };
+        for (what, reference_loop) in [("kernel", false), ("reference", true)] {
+            let mut plate = plate.clone();
+            let (mut d, mut g) = (drive_law(&case), guide_law(&case));
+            let mut state = AxisState::default();
+            let mut lowest: Real = Real::INFINITY;
+            for cycle in 0..cycles {
+                let input = CycleInput {
+                    clock,
+                    cycle: cycle as u64,
+                    moving_mass_kg: 0.3,
+                    external_force_n: f_ext,
+                    guide_normal_load_n: 0.0,
+                    travel: TravelLimits::UNLIMITED,
+                };
+                let mut frames = Frames::default();
+                let contacts = Contacts {
+                    drive: d.as_mut(),
+                    guide: g.as_mut(),
+                };
+                let silent = Waveform::silent();
+                if reference_loop {
+                    plate.integrate_cycle_reference(
+                        &input,
+                        &silent,
+                        &mut state,
+                        contacts,
+                        &mut frames,
+                    );
+                } else {
+                    plate.integrate_cycle(&input, &silent, &mut state, contacts, &mut frames);
+                }
+                assert_eq!(
+                    state.velocity_m_s, 0.0,
+                    "{what} {setting:?}: the slider is held"
+                );
+                for (j, f) in frames.0.iter().enumerate() {
+                    let start = (cycle * 256 + j) as Real * h;
+                    let want = press + sign * slope * theta(start);
+                    lowest = lowest.min(f.normal_load_n);
+                    if setting == RockingNormalLoad::Off {
+                        assert_eq!(f.normal_load_n, press, "{what}: off is eq. 2 as written");
+                    }
+                    assert!(
+                        (f.normal_load_n - want).abs() <= 1e-9 * swing.max(press),
+                        "{what} {setting:?} cycle {cycle} substep {j}: N {} against {want}",
+                        f.normal_load_n
+                    );
+                    assert!(
+                        (f.vibrator_angle_rad - theta(start + h)).abs() <= 1e-9 * theta_s.abs(),
+                        "{what} {setting:?}: θ {} against {}",
+                        f.vibrator_angle_rad,
+                        theta(start + h)
+                    );
+                }
+            }
+            // The tilt is forward (θ > 0) and large enough to matter: by 5 ms `"lever"` has
+            // unloaded the tip by more than 1 N (2k_p l_p θ ≈ 2.4 N at θ ≈ 1.5 θ_s).
+            match setting {
+                RockingNormalLoad::Lever => assert!(lowest < press - 1.0, "{what}: {lowest}"),
+                _ => assert!(lowest >= press - 1e-9, "{what} {setting:?}: {lowest}"),
+            }
+        }
     }
 }

@@ -158,6 +158,14 @@ impl ResonantPlate {
         let reading = self.normal_load;
         let dither = self.averaged_tangential == AveragedTangential::Dither;
         let lever = self.rocking_lever_m();
+        // Eq. 1 with the prestress springs' rate, ΔN(θ) = ∓2k_p l_p θ (`RockingNormalLoad`):
+        // the load then depends on the rocking, which depends on the slider, so pass 1 leaves
+        // the normal load unclamped (`floor` −∞; a lifted tip −∞) and pass 2 adds ΔN(θ) at
+        // each substep's start and clamps, stepping the rocking substep by substep. Off, the
+        // passes are the plain three.
+        let load_slope = self.rocking_load_slope_n_per_rad();
+        let coupled = load_slope != 0.0;
+        let floor = if coupled { Real::NEG_INFINITY } else { 0.0 };
         let varies = !PLAIN && (self.texture_amplitude != 0.0 || self.scatter != 0.0);
         let asym = if PLAIN { 0.0 } else { self.direction_asymmetry };
         let want = WANT;
@@ -194,7 +202,7 @@ impl ResonantPlate {
                 for (f, w) in force.iter_mut().zip(normal.iter_mut()) {
                     let y = *w;
                     *f = if y > 0.0 { *f / y * FRAC_1_PI } else { 0.0 };
-                    *w = (press - y * FRAC_1_PI).max(0.0);
+                    *w = (press - y * FRAC_1_PI).max(floor);
                 }
             }
             // Carrier means of the rectified push and load: envelope/π each (eqs. 2, 6
@@ -202,19 +210,19 @@ impl ResonantPlate {
             NormalLoad::Averaged => {
                 for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
                     *f = (*f - b) * FRAC_1_PI;
-                    *w = (press - *w * FRAC_1_PI).max(0.0);
+                    *w = (press - *w * FRAC_1_PI).max(floor);
                 }
             }
             NormalLoad::Signed => {
                 for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
                     *f -= b;
-                    *w = (press - *w).max(0.0);
+                    *w = (press - *w).max(floor);
                 }
             }
             NormalLoad::Rectified => {
                 for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
                     *f = f.max(0.0) - b.max(0.0);
-                    *w = (press - w.max(0.0)).max(0.0);
+                    *w = (press - w.max(0.0)).max(floor);
                 }
             }
             // The pusher touches the slider only while it pushes (w_y ≥ 0; at rest it
@@ -224,17 +232,17 @@ impl ResonantPlate {
                 for ((f, b), w) in force.iter_mut().zip(wb).zip(normal.iter_mut()) {
                     if *w >= 0.0 {
                         *f = f.max(0.0) - b.max(0.0);
-                        *w = (press - *w).max(0.0);
+                        *w = (press - *w).max(floor);
                     } else {
                         *f = 0.0;
-                        *w = 0.0;
+                        *w = floor; // 0, or −∞: lifted whatever ΔN
                     }
                 }
             }
         }
         let mut sums = Sums {
             drive: lanes::sum(force),
-            normal: lanes::sum(normal),
+            normal: if coupled { 0.0 } else { lanes::sum(normal) },
             ..Sums::default()
         };
         // 2. The slider, substep by substep (the only serial chain).
@@ -264,18 +272,26 @@ impl ResonantPlate {
                     1.0
                 };
                 while j < n {
+                    let normal_j = if coupled {
+                        (normal[j] + load_slope * shown.angle_rad).max(0.0)
+                    } else {
+                        normal[j]
+                    };
                     let f_acx = force[j];
                     let push = f_acx + input.external_force_n;
-                    let load = normal[j] * friction_variation(level, push, asym);
+                    let load = normal_j * friction_variation(level, push, asym);
                     match drive.holding_capacity_n(load) {
                         Some(capacity) if push.abs() <= capacity => {}
-                        _ => break,
+                        _ => break, // the substep path below takes it, from the raw load
                     }
+                    normal[j] = normal_j;
                     let step = slider.hold(state, f_acx, h);
                     moment[j] = step.friction_n;
                     guide_n[j] = step.guide_friction_n;
-                    if want {
+                    if want || coupled {
                         zoh.step(&mut shown, (f_acx - step.friction_n) * lever);
+                    }
+                    if want {
                         probe.substep(&frame(
                             t0 + (j + 1) as Real * h,
                             state,
@@ -290,6 +306,9 @@ impl ResonantPlate {
                 if j == n {
                     break; // held to the end of the cycle
                 }
+            }
+            if coupled {
+                normal[j] = (normal[j] + load_slope * shown.angle_rad).max(0.0);
             }
             let (f_acx, load) = (force[j], normal[j]);
             let v = state.velocity_m_s;
@@ -308,8 +327,10 @@ impl ResonantPlate {
                 && step.drive_stuck
                 && state.velocity_m_s == 0.0
                 && slider.guide_estimate_n.get().to_bits() == 0; // +0 exactly
-            if want {
+            if want || coupled {
                 zoh.step(&mut shown, (f_acx - step.friction_n) * lever);
+            }
+            if want {
                 probe.substep(&frame(
                     t0 + (j + 1) as Real * h,
                     state,
@@ -324,11 +345,17 @@ impl ResonantPlate {
         *held_last = held;
         sums.friction = lanes::sum(moment);
         sums.guide = lanes::sum(guide_n);
-        for (m, f) in moment.iter_mut().zip(&*force) {
-            *m = (f - *m) * lever;
+        if coupled {
+            // The rocking was stepped with the slider (the load needed it substep by substep).
+            sums.normal = lanes::sum(normal);
+            *rocking = shown;
+        } else {
+            for (m, f) in moment.iter_mut().zip(&*force) {
+                *m = (f - *m) * lever;
+            }
+            // 3. The rocking (eqs. 11–16) over the whole cycle under the substep moments.
+            cycle.advance(rocking, moment);
         }
-        // 3. The rocking (eqs. 11–16) over the whole cycle under the substep moments.
-        cycle.advance(rocking, moment);
         sums.tip_force = sums.drive - sums.friction;
         sums
     }

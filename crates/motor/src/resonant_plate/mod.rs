@@ -163,6 +163,57 @@ pub enum AveragedTangential {
     Dither,
 }
 
+/// Whether the vibrator's rocking θ changes the normal load at the tip, stage key
+/// `rocking_normal_load` (lumped contact only).
+///
+/// Eq. 11 gives the rocking stiffness as `k_θ = 2(F_s l_s + F_p l_p)`: the two prestress
+/// springs act at the lever l_p about the instantaneous centre (IC) and the side spring at
+/// l_s. A rocking θ moves each prestress spring's seat by `l_p θ` along its axis (small
+/// angles). The paper gives the springs' forces (Table I: F_p = 10 N each), not their rates;
+/// with a linear spring of rate `k_p` (`preload_spring_rate_n_per_m`) each prestress force
+/// becomes `F_p ∓ k_p l_p θ`, and eq. 1 (`F_p1 + F_p2 − N − F_acy = 0`, quasi-static as the
+/// paper writes it: the vibrator's inertia normal to the slider is neglected) turns into
+///
+/// ```text
+/// N = F_p1 + F_p2 − F_acy = 2F_p + ΔN(θ) − F_acy,   ΔN(θ) = ∓2 k_p l_p θ
+/// ```
+///
+/// clamped at 0 (lift-off) as eq. 2 is. Fig. 6 does not say on which side of the IC the
+/// prestress springs sit, so the sign is a choice: [`RockingNormalLoad::Lever`] puts both on
+/// the side that the forward tilt lifts off the slider (θ > 0, the tilt under a forward net
+/// tip force `M = (F_acx − F_f)(d − w/2) > 0`, relaxes them: `ΔN = −2k_p l_p θ`, the tip
+/// unloads while it drives the slider forward), [`RockingNormalLoad::LeverMirrored`] on the
+/// other side (`ΔN = +2k_p l_p θ`). Two springs at ±l_p either side of the IC would cancel
+/// to first order (no option: that is `off`).
+///
+/// The springs' rates also add `2k_p l_p²` to the rocking stiffness; the model keeps eq. 12's
+/// k_θ, whose levers were derived from the paper's ω_n ≈ 413 rad/s (MODEL.md §3), so that
+/// part is taken as already inside the paper's ω_n. θ is the rocking state at the start of
+/// each substep (over one substep θ turns by ω_n h ≈ 8e-5 rad of its phase at 256 substeps
+/// of a 20 kHz cycle).
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum RockingNormalLoad {
+    /// The rocking does not touch the normal load (default; eq. 2 as written).
+    #[default]
+    Off,
+    /// `N = max(0, 2F_p − 2k_p l_p θ − F_acy)`: the forward tilt relaxes the prestress
+    /// springs.
+    Lever,
+    /// `N = max(0, 2F_p + 2k_p l_p θ − F_acy)`: the springs on the other side of the IC.
+    LeverMirrored,
+}
+
 /// Contact model between the vibrator tip and the slider.
 #[derive(
     Clone,
@@ -247,6 +298,14 @@ pub struct ResonantPlate {
     /// Damping ratio ζ of the rocking mode [-] (not in the paper, whose eq. 11 omits damping;
     /// 0.02, within MODEL.md's 0.01–0.05). c = 2ζ√(k_θ I_IC).
     pub rocking_damping_ratio: Real,
+    /// Whether the rocking changes the normal load through the prestress springs' lever
+    /// ([`RockingNormalLoad`]: `"off"` default, `"lever"` or `"lever_mirrored"`; lumped
+    /// contact only).
+    pub rocking_normal_load: RockingNormalLoad,
+    /// Rate k_p of each prestress spring [N/m], read only with `rocking_normal_load` on. Not
+    /// in the paper (Table I gives the force F_p = 10 N): 5000 N/m, a compression spring
+    /// that gives 10 N at 2 mm; plausible 2e3–2e4 N/m. `ΔN = ∓2k_p l_p θ`.
+    pub preload_spring_rate_n_per_m: Real,
 
     /// Resonators of the excited modes (`modes = { oblique = { resonance_hz, q },
     /// tangential = { … } }`); Q = 0 (default) is ideal.
@@ -326,6 +385,8 @@ impl Default for ResonantPlate {
             side_spring_lever_m: table1::LEVER_M,
             preload_lever_m: table1::LEVER_M,
             rocking_damping_ratio: 0.02,
+            rocking_normal_load: RockingNormalLoad::Off,
+            preload_spring_rate_n_per_m: 5000.0,
             modes: Modes::default(),
             texture_amplitude: 0.0,
             texture_wavelength_m: 100e-6,
@@ -392,6 +453,18 @@ impl ResonantPlate {
     /// Lever of the tip force about the IC, d − w/2 [m] (eq. 11; 6.5 mm).
     pub fn rocking_lever_m(&self) -> Real {
         self.cog_distance_m - 0.5 * self.vibrator_width_m
+    }
+
+    /// The change of the normal load per rocking angle, dΔN/dθ [N/rad]: `∓2k_p l_p` with the
+    /// rocking feeding the load ([`RockingNormalLoad`]; −2 × 5000 × 3.96e-3 ≈ −39.6 N/rad
+    /// for `"lever"` with the defaults), 0 with it off.
+    pub fn rocking_load_slope_n_per_rad(&self) -> Real {
+        let slope = 2.0 * self.preload_spring_rate_n_per_m * self.preload_lever_m;
+        match self.rocking_normal_load {
+            RockingNormalLoad::Off => 0.0,
+            RockingNormalLoad::Lever => -slope,
+            RockingNormalLoad::LeverMirrored => slope,
+        }
     }
 
     /// Breakaway tip force 2F_pμs/(1+μs) [N] (eqs. 2 and 4).
@@ -659,6 +732,17 @@ impl MotorModel for ResonantPlate {
                 "\"dither\" is a reading of the averaged lumped contact: it needs normal_load = \"averaged\" and contact = \"lumped\" (or use averaged_tangential = \"summed\")",
             ));
         }
+        ParamError::non_negative(
+            "preload_spring_rate_n_per_m",
+            self.preload_spring_rate_n_per_m,
+        )?;
+        if self.rocking_normal_load != RockingNormalLoad::Off && self.contact != ContactKind::Lumped
+        {
+            return Err(ParamError::new(
+                "rocking_normal_load",
+                "the rocking's change of the normal load is a reading of the lumped contact: it needs contact = \"lumped\" (or use rocking_normal_load = \"off\")",
+            ));
+        }
         self.modes.validate().map_err(|e| e.within("modes"))?;
         for (key, mode) in [
             ("modes.oblique.resonance_hz", &self.modes.oblique),
@@ -807,6 +891,13 @@ impl MotorModel for ResonantPlate {
                 key: "main_mode_time_constant_s",
                 value: self.modes.oblique.time_constant_s(f),
                 doc: "envelope time constant of the oblique mode 2Q/ω_r",
+            });
+        }
+        if self.rocking_normal_load != RockingNormalLoad::Off {
+            figures.push(Figure {
+                key: "rocking_load_slope_n_per_rad",
+                value: self.rocking_load_slope_n_per_rad(),
+                doc: "change of the normal load per rocking angle ∓2k_p l_p (eq. 1 with spring rate k_p)",
             });
         }
         if self.contact == ContactKind::Tip {

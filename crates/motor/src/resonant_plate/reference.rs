@@ -47,6 +47,8 @@ impl ResonantPlate {
         let press = 2.0 * self.preload_n; // eq. 2: the tip is pressed with 2F_p
         let lever = self.cog_distance_m - 0.5 * self.vibrator_width_m; // eq. 11: d − w/2
         let rocking = ClosedFormRocking::new(self, h);
+        // Eq. 1 with the prestress springs' rate: ΔN(θ) = ∓2k_p l_p θ (`RockingNormalLoad`).
+        let load_slope = self.rocking_load_slope_n_per_rad();
         let want = probe.wants_substeps();
         let angle_start = self.state.rocking.angle_rad;
         // The modes, read at the substep midpoints t0 + (j + ½)h (forces held over a substep).
@@ -57,6 +59,12 @@ impl ResonantPlate {
         let mut guide_last = 0.0;
         let (mut sum_push, mut sum_normal, mut sum_friction, mut sum_guide) = (0.0, 0.0, 0.0, 0.0);
         for j in 0..n {
+            // The springs press with 2F_p + ΔN(θ), θ the rocking at the substep's start.
+            let press = if load_slope != 0.0 {
+                press + load_slope * self.state.rocking.angle_rad
+            } else {
+                press
+            };
             // 1. Modes: w_x of electrode A's tones, of electrode B's, and w_y (MODEL.md §2);
             // 2. eq. 2 in the stage's reading: F_acx = s·max(0, w_x), N = max(0, 2F_p − F_acy).
             let averaged = self.normal_load == NormalLoad::Averaged;
