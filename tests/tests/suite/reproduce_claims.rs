@@ -461,7 +461,25 @@ fn the_report_states_what_the_results_say() {
             };
             assert_eq!(listed_in(agrees), t.pass, "{}", t.id);
             assert_eq!(listed_in(disagrees), !t.pass, "{}", t.id);
+            // Every miss says what was tried against it and why it still misses.
+            if !t.pass {
+                let head = format!("- [{}] {}:", t.role.as_str(), t.paper);
+                let mut after = disagrees.lines().skip_while(|l| !l.starts_with(&head));
+                after.next();
+                assert!(
+                    after.next().is_some_and(|l| l.starts_with("  - Tried: "))
+                        && after
+                            .next()
+                            .is_some_and(|l| l.starts_with("  - Why it misses: ")),
+                    "{}: no tried / why under the miss\n{disagrees}",
+                    t.id
+                );
+            }
         }
+        assert!(
+            md.contains("## Model changes tried") && md.contains("rocking_normal_load"),
+            "the model-change section"
+        );
         assert!(
             md.contains(plan.stage.source.lines().next().unwrap_or("")),
             "the stage file is quoted"

@@ -127,6 +127,7 @@ pub fn markdown(results: &Results, inputs: &ReportInputs<'_>) -> String {
     }
 
     agreement_section(&mut md, results);
+    model_changes_section(&mut md);
     if !results.meta.compare.is_empty() {
         comparison_section(&mut md, results);
     }
@@ -725,6 +726,10 @@ fn agreement_section(md: &mut String, results: &Results) {
                 t.simulation,
                 t.rule
             );
+            if let Some(note) = super::targets::miss_note(&t.id) {
+                let _ = writeln!(md, "  - Tried: {}.", note.tried);
+                let _ = writeln!(md, "  - Why it misses: {}.", note.why);
+            }
         }
         md.push('\n');
     }
@@ -800,6 +805,49 @@ fn agreement_section(md: &mut String, results: &Results) {
         }
         md.push('\n');
     }
+}
+
+/// The model changes the findings pointed to, each a stage key, and why the preset has it
+/// or not. Their runs (commands, numbers) are in docs/reproduction.md.
+fn model_changes_section(md: &mut String) {
+    let _ = writeln!(
+        md,
+        "## Model changes tried
+"
+    );
+    let _ = writeln!(
+        md,
+        "Each is an option of the stage file, tested against a plain reference computation, and was evaluated on the fitted preset with both drives in steady state (`--set` as shown; the runs, commands and numbers are in docs/reproduction.md). None is in the preset:
+"
+    );
+    for (what, key, verdict) in [
+        (
+            "(a) DSDF's f2 tone as a two-sided tangential dither under the f1 push (paper Sec. III)",
+            "x.motor.averaged_tangential=\"dither\"",
+            "dropped: single-source unchanged (one tone reads the same), DSDF better under Stribeck at 0.025 mm/s but worse at 1 mm/s and at both sine reversals; the dither averages to zero over each servo-rate beat, so the servo-scale breakaway (effort ≈ 0.41) stays",
+        ),
+        (
+            "(b) friction falling with slip speed at the tip (Stribeck, LuGre)",
+            "x.friction={ type = \"stribeck\", … }",
+            "dropped: with v_s above the commanded speed single-source loses its stick-slip, and for every v_s DSDF stick-slips at 0.1 mm/s through its dead zone, contradicting the paper's DSDF; the sensitivity table keeps both laws' rows",
+        ),
+        (
+            "(c) the rocking θ changing the normal load through the prestress springs' lever (eqs. 1 and 11: N = 2F_p ∓ 2k_p l_p θ − F_acy, spring rate k_p assumed)",
+            "x.motor.rocking_normal_load=\"lever\" (or \"lever_mirrored\"), x.motor.preload_spring_rate_n_per_m",
+            "dropped: the prediction count is unchanged at k_p = 5000 N/m with either sign and falls by one at 2e4 N/m; the rocking swings only while the slider slips (stuck, the net tip force is zero), so it modulates the load at ω_n during slip — DSDF's error at 0.1 and 1 mm/s and single-source's 0.1 mm sine reversal grow — and it cannot touch the stuck reversal or the dead zone",
+        ),
+        (
+            "(d) a reversal / dead-band feed-forward, the same for both drives",
+            "x.controller.deadband_compensation=…",
+            "dropped: an offset near DSDF's breakaway effort halves its sine-reversal error but makes it limit-cycle at 0.1 mm/s; no offset reaches the ×5 contrast",
+        ),
+    ] {
+        let _ = writeln!(md, "- {what}: `--set {key}` — {verdict}.");
+    }
+    let _ = writeln!(
+        md,
+        "\nWhat the model still lacks for the paper's picture: a contact in which DSDF's fast tangential dither lowers the servo-scale breakaway itself (friction averaged over the dither), so that DSDF has no dead zone at its reversals and under a falling friction law.\n"
+    );
 }
 
 fn choices_section(md: &mut String, results: &Results, inputs: &ReportInputs<'_>) {

@@ -407,3 +407,94 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
         }
     }
 }
+
+/// What was tried against a target that misses, and why it still misses: the report prints
+/// it under each missed target. The runs behind each sentence, with their commands and
+/// numbers, are in docs/reproduction.md ("Model changes tried").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MissNote {
+    /// The model changes and fits tried against it.
+    pub tried: &'static str,
+    /// The mechanism the runs show behind the miss.
+    pub why: &'static str,
+}
+
+/// The model changes of the issue, by the stage keys that select them, for [`MissNote`]s.
+const TRIED_ALL: &str = "the model changes (a) f2 as a tangential dither, (b) friction falling with slip speed, (c) the rocking feeding the normal load, (d) a dead-band feed-forward: each evaluated on the fitted preset, none kept (section \"Model changes tried\")";
+
+/// The [`MissNote`] of a target id (a stacked axis' `_on_<axis>` suffix is ignored), `None`
+/// for an id no rule of [`evaluate`] makes.
+pub fn miss_note(id: &str) -> Option<MissNote> {
+    let fit = "the controller fit (`tools/fit_controller.py`, single-source data only)";
+    let note = if id.starts_with("dsdf_below_10nm_at_") {
+        MissNote {
+            tried: TRIED_ALL,
+            why: "above ≈ 0.2 mm/s the fitted gains sit on their floor (`min_gain_scale`), a soft loop, and the tip's friction scatter passes under the carriage at v/L (1 mm/s over the 100 µm correlation length: 10 Hz), where that loop rejects it least (with scatter 0 DSDF tracks 1 mm/s to ≈ 1 nm); the floor is fixed by the single-source ω0 at 0.6 mm/s, a fitted target, so it cannot be stiffened for DSDF. (a) and (c) raise DSDF's error there (c: the rocking swings while the slider slips and modulates the load at ω_n). On a 0.7–0.8 kg moving mass DSDF at 0.025 mm/s has a limit cycle of the fitted loop instead (the XY preset's x axis)",
+        }
+    } else if id.starts_with("single_source_matches_paper_at_")
+        || id.starts_with("single_source_omega0_at_")
+    {
+        MissNote {
+            tried: fit,
+            why: "a fitted target misses only on a stage other than the one fitted (another moving mass, friction or set of gains, or an override): refit there with `tools/fit_controller.py`",
+        }
+    } else if id.starts_with("single_source_10x_worse_at_") {
+        MissNote {
+            tried: TRIED_ALL,
+            why: "the ratio falls where DSDF's own error rises (see the DSDF rows) or where single-source stops stick-slipping: in this model its stick-slip is the mode envelope's lag (τ = 2Q/ω) inside the Coulomb dead zone, gone with ideal modes, with LuGre's presliding spring or with a Stribeck v_s above the commanded speed",
+        }
+    } else if id.starts_with("sine_reversal_5x_smaller_with_dsdf_at_") {
+        MissNote {
+            tried: TRIED_ALL,
+            why: "both drives lag the sine by 1–2 µm at its reversals: the fitted floor makes the loop soft at the sine's speeds, and in the carrier-averaged contact DSDF keeps a dead zone (breakaway at effort ≈ 0.41) that the integrator must swing through at every reversal. (a)'s dither averages to zero over each servo-rate beat, so the servo-scale breakaway stays; (c) acts only while the slider slips (stuck, the net tip force and so the rocking moment are zero), not in the stuck reversal; (d) near the breakaway effort makes DSDF limit-cycle at 0.1 mm/s. What the paper's continuous DSDF reversal needs is a contact in which the fast tangential dither lowers the servo-scale breakaway itself (friction averaged over the dither), which the averaged Coulomb contact lacks",
+        }
+    } else if id.starts_with("single_source_20db_louder_at_") {
+        MissNote {
+            tried: TRIED_ALL,
+            why: "the hum is single-source's stick-slip rocking the vibrator near ω_n; the level gap closes where single-source stops stick-slipping or DSDF starts (see the constant-velocity rows)",
+        }
+    } else if id == "dsdf_advantage_10x_at_80pct_of_the_spread" {
+        MissNote {
+            tried: TRIED_ALL,
+            why: "the points below 10× are the friction-law and ideal-mode rows and the largest μs: with Stribeck's v_s = 1 mm/s the friction at 0.025 mm/s stays at the static level (no μs→μd jump: single-source does not stick-slip) and at 0.1 mm/s DSDF itself stick-slips on the falling curve through its dead zone; LuGre's bristle turns a stick into a 1e7 N/m spring the loop servoes through (single-source does not stick-slip); ideal modes (Q ×0) remove the envelope lag behind single-source's stick-slip; μs 0.35 widens DSDF's dead zone until it stick-slips at 0.1 mm/s. The advantage this model shows is a property of its Coulomb dead zone with mode lag, not yet of the drive under any friction law",
+        }
+    } else {
+        return None;
+    };
+    Some(note)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reproduce::experiments::{CV_VELOCITIES_MM_S, SINES};
+
+    /// Every target id the rules make, on the first axis and on a stacked one, has its note.
+    #[test]
+    fn every_target_has_a_miss_note() {
+        let mut ids = vec!["dsdf_advantage_10x_at_80pct_of_the_spread".to_string()];
+        for v in CV_VELOCITIES_MM_S {
+            ids.push(format!("dsdf_below_10nm_at_{}mm_s", num(v)));
+            ids.push(format!("single_source_matches_paper_at_{}mm_s", num(v)));
+            ids.push(format!("single_source_10x_worse_at_{}mm_s", num(v)));
+        }
+        for s in SINES {
+            ids.push(format!(
+                "sine_reversal_5x_smaller_with_dsdf_at_{}mm",
+                num(s.amplitude_mm)
+            ));
+        }
+        for v in [0.2, 0.6] {
+            ids.push(format!("single_source_omega0_at_{}mm_s", num(v)));
+            ids.push(format!("single_source_20db_louder_at_{}mm_s", num(v)));
+        }
+        for id in ids.clone() {
+            ids.push(format!("{id}_on_y"));
+        }
+        for id in &ids {
+            let note = miss_note(id).unwrap_or_else(|| panic!("no note for {id}"));
+            assert!(!note.tried.is_empty() && !note.why.is_empty(), "{id}");
+        }
+        assert_eq!(miss_note("not_a_target"), None);
+    }
+}
