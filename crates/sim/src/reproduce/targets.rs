@@ -469,10 +469,11 @@ mod tests {
     use super::*;
     use crate::reproduce::experiments::{CV_VELOCITIES_MM_S, SINES};
 
-    /// Every target id the rules make, on the first axis and on a stacked one, has its note.
+    /// Every target id the rules make, on the first axis and on a stacked one (the
+    /// sensitivity target is decided once, without an axis suffix), has its note.
     #[test]
     fn every_target_has_a_miss_note() {
-        let mut ids = vec!["dsdf_advantage_10x_at_80pct_of_the_spread".to_string()];
+        let mut ids = Vec::new();
         for v in CV_VELOCITIES_MM_S {
             ids.push(format!("dsdf_below_10nm_at_{}mm_s", num(v)));
             ids.push(format!("single_source_matches_paper_at_{}mm_s", num(v)));
@@ -491,6 +492,7 @@ mod tests {
         for id in ids.clone() {
             ids.push(format!("{id}_on_y"));
         }
+        ids.push("dsdf_advantage_10x_at_80pct_of_the_spread".to_string());
         for id in &ids {
             let note = miss_note(id).unwrap_or_else(|| panic!("no note for {id}"));
             assert!(!note.tried.is_empty() && !note.why.is_empty(), "{id}");
