@@ -543,6 +543,7 @@ fn fitted_targets_are_the_single_source_data_and_the_rest_are_predictions() {
         "single_source_omega0_at_0.2mm_s",
         "single_source_omega0_at_0.6mm_s",
         "dsdf_advantage_10x_at_80pct_of_the_spread",
+        "dsdf_advantage_10x_under_every_friction_law",
     ] {
         assert!(ids.contains(&id), "{ids:?}");
     }

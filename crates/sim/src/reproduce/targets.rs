@@ -16,6 +16,7 @@
 //! | sine reversal error, 1 mm and 0.1 mm | predicted | e_single ≥ 5 × e_DSDF (needs ≥ 1 reversal in both) |
 //! | noise at 0.2 and 0.6 mm/s | predicted | L_single − L_DSDF ≥ 20 dB |
 //! | the advantage over the sensitivity spread | predicted | ≥ 10× at ≥ 80 % of its points |
+//! | the advantage under every friction law | predicted | ≥ 10× at every point of the `friction_law` rows |
 //!
 //! On a stage of several axes each axis is judged on its own rows; the first axis keeps the
 //! plain ids, the others' ids end in `_on_<axis>`.
@@ -161,7 +162,49 @@ pub fn evaluate(results: &Results) -> Vec<Target> {
     if let Some(t) = sensitivity_target(results) {
         out.push(t);
     }
+    if let Some(t) = friction_law_target(results) {
+        out.push(t);
+    }
     out
+}
+
+/// The advantage ≥ 10× at every point of the sensitivity table's friction-law rows: the
+/// claim a user who swaps the friction law relies on, judged apart from the share over the
+/// whole spread (which a failing law can pass under).
+fn friction_law_target(results: &Results) -> Option<Target> {
+    let rows: Vec<_> = results
+        .sensitivity
+        .iter()
+        .filter(|r| r.parameter == "friction_law")
+        .collect();
+    if rows.is_empty() {
+        return None;
+    }
+    let held = rows.iter().filter(|r| r.meets_10x).count();
+    let each: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            format!(
+                "{} at {} mm/s ×{}",
+                r.label,
+                num(r.velocity_mm_s),
+                r.advantage.map_or("∞".to_string(), |a| format!("{a:.2}"))
+            )
+        })
+        .collect();
+    Some(target(
+        &results.meta.axis,
+        Role::Predicted,
+        "dsdf_advantage_10x_under_every_friction_law".into(),
+        "the DSDF advantage survives the friction law a user picks".into(),
+        "single-source ≥ 10 × DSDF at every friction-law point of the sensitivity table".into(),
+        format!("{held} of {} points: {}", rows.len(), each.join(", ")),
+        held == rows.len(),
+        numbers(&[
+            ("points", rows.len() as Real),
+            ("points_at_10x", held as Real),
+        ]),
+    ))
 }
 
 /// The advantage ≥ 10× at ≥ 80 % of the sensitivity points (every velocity of every point).
@@ -453,7 +496,9 @@ pub fn miss_note(id: &str) -> Option<MissNote> {
             tried: TRIED_ALL,
             why: "the hum is single-source's stick-slip rocking the vibrator near ω_n; the level gap closes where single-source stops stick-slipping or DSDF starts (see the constant-velocity rows)",
         }
-    } else if id == "dsdf_advantage_10x_at_80pct_of_the_spread" {
+    } else if id == "dsdf_advantage_10x_at_80pct_of_the_spread"
+        || id == "dsdf_advantage_10x_under_every_friction_law"
+    {
         MissNote {
             tried: TRIED_ALL,
             why: "the points below 10× are the friction-law and ideal-mode rows and the largest μs: with Stribeck's v_s = 1 mm/s the friction at 0.025 mm/s stays at the static level (no μs→μd jump: single-source does not stick-slip) and at 0.1 mm/s DSDF itself stick-slips on the falling curve through its dead zone; LuGre's bristle turns a stick into a 1e7 N/m spring the loop servoes through (single-source does not stick-slip); ideal modes (Q ×0) remove the envelope lag behind single-source's stick-slip; μs 0.35 widens DSDF's dead zone until it stick-slips at 0.1 mm/s. The advantage this model shows is a property of its Coulomb dead zone with mode lag, not yet of the drive under any friction law",
@@ -493,6 +538,7 @@ mod tests {
             ids.push(format!("{id}_on_y"));
         }
         ids.push("dsdf_advantage_10x_at_80pct_of_the_spread".to_string());
+        ids.push("dsdf_advantage_10x_under_every_friction_law".to_string());
         for id in &ids {
             let note = miss_note(id).unwrap_or_else(|| panic!("no note for {id}"));
             assert!(!note.tried.is_empty() && !note.why.is_empty(), "{id}");
