@@ -43,6 +43,8 @@
 //! mode (DSDF's second mode near f2).
 
 use resodrive_core::{Electrode, MAX_TONES, ModeDirection, ParamError, Real, Tone, Waveform};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
 /// A small complex number (no dependency needed for the few operations used here).
@@ -134,16 +136,7 @@ impl Cx {
 }
 
 /// Resonance of one vibrator mode.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ModeResonance {
     /// Resonance frequency f_r [Hz]. Absent: the mode is tuned to whatever tone drives it
@@ -179,16 +172,7 @@ impl ModeResonance {
 }
 
 /// The two vibrator modes a PILine drive excites (`modes = { oblique = {…}, tangential = {…} }`).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Modes {
     /// The oblique main mode near f1 (every tone with a normal component, `cy ≠ 0`).

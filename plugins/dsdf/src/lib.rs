@@ -20,6 +20,8 @@ use resodrive_core::{ParamError, Real};
 use resodrive_drive::{
     DriveScheme, Electrode, ModeDirection, ServoClock, Tone, Waveform, sanitize_effort,
 };
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 /// Called by the facade so the linker keeps this crate and its typetag registration.
 #[inline(never)]
@@ -31,17 +33,7 @@ pub const SYNC_RELATIVE_TOLERANCE: Real = 1e-12;
 
 /// How the modulation depth falls between `depth_fade_start_effort` and
 /// `depth_fade_end_effort`.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum DepthFade {
     /// Straight line from full depth to 0 (a kink in the thrust curve at both ends).
@@ -67,7 +59,7 @@ pub enum DepthFade {
 /// `|u| ≥ depth_fade_end_effort` (there the drive is single-source), in between falling
 /// along `depth_fade_shape`. The waveform always holds both tones (a2 may be 0), in this
 /// order, so a motor that keeps one resonator per tone index sees a fixed layout.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Dsdf {
     /// Main drive frequency f1 [Hz] (oblique mode), typically 155e3–160e3 Hz.

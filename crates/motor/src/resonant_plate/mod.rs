@@ -84,22 +84,14 @@ use crate::{Contacts, CycleInput, CycleOutput, Figure, MotorModel, SubstepProbe}
 use lumped::LumpedGrid;
 use resodrive_core::{AxisState, Electrode, ParamError, Real, ServoClock, WaveShape, Waveform};
 use resodrive_friction::{Coulomb, FrictionLaw, LuGre, Stribeck};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 use std::any::Any;
 use std::f64::consts::TAU;
 use tip::MAX_CONTACT_OMEGA_H;
 
 /// Which reading of eq. 2 the lumped model uses (see the module docs).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum NormalLoad {
     /// `F_acx = s·max(0, w_x)`, `N = max(0, 2F_p − max(0, w_y))` (default, the presets').
@@ -142,17 +134,7 @@ pub enum NormalLoad {
 ///   tones (electrode B's negative), `Y` the normal one, and 0 where no tone moves the tip
 ///   normally (`Y = 0`: no window). For a single tone with `c_x c_y > 0` this is the same
 ///   push as `summed` (`X = ±(c_x/c_y) Y`), within rounding.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum AveragedTangential {
     /// `F̄_acx = s·|p1 + p2|/π` (today's reading; the default).
@@ -191,17 +173,7 @@ pub enum AveragedTangential {
 /// part is taken as already inside the paper's ω_n. θ is the rocking state at the start of
 /// each substep (over one substep θ turns by ω_n h ≈ 8e-5 rad of its phase at 256 substeps
 /// of a 20 kHz cycle).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum RockingNormalLoad {
     /// The rocking does not touch the normal load (default; eq. 2 as written).
@@ -215,17 +187,7 @@ pub enum RockingNormalLoad {
 }
 
 /// Contact model between the vibrator tip and the slider.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
-)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactKind {
     /// The paper's lumped force model (eqs. 2 and 6).
@@ -261,7 +223,7 @@ mod table1 {
 ///
 /// Every key has a default (Table I where the paper gives one); see the field docs.
 /// Registered as `type = "resonant_plate"`.
-#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ResonantPlate {
     /// Prestress force F_p of each of the two prestress springs [N] (Table I: 10 N; the tip
