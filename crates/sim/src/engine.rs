@@ -54,6 +54,7 @@ pub struct Axis {
     /// idles) and the controller is not called; see [`Axis::set_servo`].
     servo_on: bool,
     max_amplitude_n: Real,
+    seed: u64,
 }
 
 /// What the rest of the stage imposes on an axis, refreshed once per servo cycle (at the
@@ -85,46 +86,9 @@ impl AxisLoad {
     }
 }
 
-/// Steps 1–3 of the servo step for one axis at cycle `k` (shared by [`Engine::step`] and
-/// the monomorphized [`crate::batch::MonoAxis`]): the encoder reads `position_m`, the
-/// controller follows `setpoint` (joint units; × `scale_m` at the slider, exact for 1),
-/// its effort is clamped to [−1, 1] (0 if not finite; 0 without a controller: servo off),
-/// and the drive scheme turns it into the cycle's waveform.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-pub(crate) fn command(
-    encoder: &mut Encoder,
-    setpoint: Setpoint,
-    controller: Option<&mut dyn Controller>,
-    drive: &mut dyn DriveScheme,
-    clock: &ServoClock,
-    k: u64,
-    scale_m: Real,
-    max_amplitude_n: Real,
-    position_m: Real,
-) -> Command {
-    let period = clock.servo_period_s();
-    let encoder_m = encoder.sample(position_m);
-    let at_slider = Setpoint {
-        position_m: setpoint.position_m * scale_m,
-        velocity_m_s: setpoint.velocity_m_s * scale_m,
-        acceleration_m_s2: setpoint.acceleration_m_s2 * scale_m,
-    };
-    let effort = controller.map_or(0.0, |c| {
-        c.effort(&at_slider, encoder_m, period).clamp(-1.0, 1.0)
-    });
-    let effort = if effort.is_finite() { effort } else { 0.0 };
-    Command {
-        setpoint,
-        at_slider,
-        encoder_m,
-        effort,
-        waveform: drive.waveform(effort, k, clock, max_amplitude_n),
-    }
-}
-
-/// What [`command`] decided for one axis and cycle.
-pub(crate) struct Command {
+/// What [`Axis::command`] decided for one axis and cycle.
+#[derive(Clone, Copy, Debug)]
+pub struct Command {
     /// The trajectory's setpoint [joint units].
     pub setpoint: Setpoint,
     /// The setpoint at the slider [m].
@@ -138,6 +102,93 @@ pub(crate) struct Command {
 }
 
 impl Axis {
+    /// Axis `i` of `stage` along `trajectory`: its plugins copied from the stage and reset,
+    /// its motor and encoder seeded from the run's `seed` (the one place a run's seed is
+    /// split per axis, [`Axis::seed`]), at rest where the trajectory starts (clamped to the
+    /// stops), under the [`static_load`] until a stack refreshes it. Servo on, no external
+    /// setpoint.
+    pub fn new(stage: &StageConfig, i: usize, trajectory: Trajectory, seed: u64) -> Self {
+        let config = &stage.axes[i];
+        let axis_seed = seed_for(seed, i as u64);
+        let mut motor = config.motor.clone();
+        motor.reset(axis_seed);
+        let mut friction = config.friction.clone();
+        friction.reset();
+        let mut guide = config.guide_friction.clone();
+        guide.reset();
+        let mut controller = config.controller.clone();
+        controller.reset();
+        let mut drive = config.drive.clone();
+        drive.reset();
+        let load = static_load(stage, i);
+        let scale_m = config.joint_scale_m();
+        let start = trajectory.setpoint(0.0);
+        Axis {
+            name: config.name.clone(),
+            max_amplitude_n: motor.max_amplitude_n(),
+            motor,
+            drive,
+            friction,
+            guide,
+            controller,
+            // The encoder's noise stream: the axis seed with a tag of its own, so it does
+            // not repeat the motor's scatter.
+            encoder: Encoder::new(&config.encoder, axis_seed ^ 0x5eed_e4c0_de00_0001),
+            seed: axis_seed,
+            state: AxisState {
+                position_m: clamp_to(start.position_m * scale_m, &load.travel),
+                velocity_m_s: 0.0,
+            },
+            trajectory,
+            load,
+            output: CycleOutput::default(),
+            scale_m,
+            setpoint: None,
+            servo_on: true,
+        }
+    }
+
+    /// The seed this axis' motor was reset with ([`seed_for`] of the run's seed and the
+    /// axis' index): a copy of the motor reset with it draws the same scatter.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Steps 1–3 of the servo step at cycle `k` (shared by [`Engine::step`] and the
+    /// monomorphized single-axis runner of `resodrive bench`): the encoder reads the
+    /// slider, the controller follows the setpoint (the external one if set, else the
+    /// trajectory's at t_k; joint units, × `scale_m` at the slider, exact for 1), its effort
+    /// is clamped to [−1, 1] (0 if not finite; 0 with the servo off), and the drive scheme
+    /// turns it into the cycle's waveform.
+    #[inline]
+    pub fn command(&mut self, clock: &ServoClock, k: u64) -> Command {
+        let setpoint = self
+            .setpoint
+            .unwrap_or_else(|| self.trajectory.setpoint(clock.cycle_start_s(k)));
+        let scale_m = self.scale_m;
+        let encoder_m = self.encoder.sample(self.state.position_m);
+        let at_slider = Setpoint {
+            position_m: setpoint.position_m * scale_m,
+            velocity_m_s: setpoint.velocity_m_s * scale_m,
+            acceleration_m_s2: setpoint.acceleration_m_s2 * scale_m,
+        };
+        let effort = if self.servo_on {
+            self.controller
+                .effort(&at_slider, encoder_m, clock.servo_period_s())
+                .clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
+        let effort = if effort.is_finite() { effort } else { 0.0 };
+        Command {
+            setpoint,
+            at_slider,
+            encoder_m,
+            effort,
+            waveform: self.drive.waveform(effort, k, clock, self.max_amplitude_n),
+        }
+    }
+
     /// The drive scheme's registered name (`"dsdf"`).
     pub fn drive_name(&self) -> &'static str {
         self.drive.typetag_name()
@@ -203,48 +254,10 @@ impl Engine {
             "one trajectory per axis"
         );
         let clock = stage.clock();
-        let axes = stage
-            .axes
-            .iter()
-            .zip(trajectories)
+        let axes = trajectories
+            .into_iter()
             .enumerate()
-            .map(|(i, (config, trajectory))| {
-                let axis_seed = seed_for(seed, i as u64);
-                let mut motor = config.motor.clone();
-                motor.reset(axis_seed);
-                let mut friction = config.friction.clone();
-                friction.reset();
-                let mut guide = config.guide_friction.clone();
-                guide.reset();
-                let mut controller = config.controller.clone();
-                controller.reset();
-                let mut drive = config.drive.clone();
-                drive.reset();
-                let load = static_load(stage, i);
-                let scale_m = config.joint_scale_m();
-                let start = trajectory.setpoint(0.0);
-                Axis {
-                    name: config.name.clone(),
-                    max_amplitude_n: motor.max_amplitude_n(),
-                    motor,
-                    drive,
-                    friction,
-                    guide,
-                    controller,
-                    encoder: Encoder::new(&config.encoder, axis_seed ^ 0x5eed_e4c0_de00_0001),
-                    state: AxisState {
-                        position_m: clamp_to(start.position_m * scale_m, &load.travel),
-                        velocity_m_s: 0.0,
-                    },
-                    trajectory,
-                    load,
-                    output: CycleOutput::default(),
-                    scale_m,
-                    setpoint: None,
-                    servo_on: true,
-                }
-            })
-            .collect::<Vec<_>>();
+            .map(|(i, trajectory)| Axis::new(stage, i, trajectory, seed))            .collect::<Vec<_>>();
         let frames = vec![AxisFrame::default(); axes.len()];
         let joints = axes
             .iter()
@@ -324,18 +337,7 @@ impl Engine {
                 encoder_m,
                 effort,
                 waveform,
-            } = command(
-                &mut axis.encoder,
-                axis.setpoint
-                    .unwrap_or_else(|| axis.trajectory.setpoint(self.clock.cycle_start_s(k))),
-                axis.servo_on.then_some(axis.controller.as_mut()),
-                axis.drive.as_mut(),
-                &self.clock,
-                k,
-                s,
-                axis.max_amplitude_n,
-                axis.state.position_m,
-            );
+            } = axis.command(&self.clock, k);
             // 4. Motor, contacts, slider, vibrator over N_sub substeps.
             let input = axis.load.cycle_input(self.clock, k);
             let contacts = Contacts {
