@@ -298,20 +298,7 @@ fn overlay(base: &mut toml::Table, local: toml::Table) {
 /// The canonical key path (`axis[0].motor`) of a reference's PATH (`x.motor`, `axis[0]`,
 /// `payload`) in `tree`; else the message and the allowed first segments.
 fn fragment_path(tree: &toml::Table, fragment: &str) -> Result<String, (String, Vec<String>)> {
-    let axis_names: Vec<String> = tree
-        .get("axis")
-        .and_then(|a| a.as_array())
-        .map(|a| {
-            a.iter()
-                .map(|t| {
-                    t.get("name")
-                        .and_then(|n| n.as_str())
-                        .unwrap_or("")
-                        .to_string()
-                })
-                .collect()
-        })
-        .unwrap_or_default();
+    let axis_names = crate::overrides::axis_names(tree);
     if fragment.is_empty() {
         return Ok(String::new());
     }

@@ -33,6 +33,6 @@ pub mod schema;
 
 pub use encoder::EncoderConfig;
 pub use error::InputError;
-pub use load::{LoadedStage, check_stage, load_stage, parse_stage, text_of};
+pub use load::{LoadedStage, StageSource, check_stage, load_stage, parse_stage, text_of};
 pub use overrides::{Override, apply_override};
 pub use schema::{AxisConfig, AxisKind, BaseVibration, Mounting, PayloadConfig, StageConfig};

@@ -49,11 +49,78 @@ impl LoadedStage {
 
 /// Reads, overrides, deserializes and validates a stage file.
 pub fn load_stage(path: &Path, overrides: &[String]) -> Result<LoadedStage, InputError> {
-    let file = path.display().to_string();
-    let bytes = resodrive_core::input::read_limited(path, resodrive_core::input::MAX_INPUT_BYTES)
-        .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
-    let source = text_of(bytes, &file)?;
-    parse_stage(&source, &file, overrides)
+    StageSource::read(path)?.load(overrides)
+}
+
+/// A stage file read and parsed once, its references resolved: each [`StageSource::load`]
+/// applies its own overrides to a copy and deserializes and validates that, so overrides
+/// that depend on the stage (one per axis name, a mass-dependent gain) need no second read.
+pub struct StageSource {
+    source: String,
+    file: String,
+    tree: toml::Table,
+    sources: Sources,
+    composed: String,
+}
+
+impl StageSource {
+    /// Reads `path` and parses it ([`StageSource::parse`]).
+    pub fn read(path: &Path) -> Result<Self, InputError> {
+        let file = path.display().to_string();
+        let bytes =
+            resodrive_core::input::read_limited(path, resodrive_core::input::MAX_INPUT_BYTES)
+                .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
+        let source = text_of(bytes, &file)?;
+        Self::parse(&source, &file)
+    }
+
+    /// Parses a stage from text and resolves its references; `file` names it in messages
+    /// and is the path references (`from = "FILE#PATH"`) are resolved against. JSON if it
+    /// starts with `{`.
+    pub fn parse(source: &str, file: &str) -> Result<Self, InputError> {
+        let format = Format::sniff(source);
+        let locator = Locator::new(source, file, format);
+        let mut tree: toml::Table = match format {
+            Format::Json => serde_json::from_str(source).map_err(|e| {
+                InputError::new(file, strip_position(&e.to_string())).at(e.line(), e.column())
+            })?,
+            Format::Toml => toml::from_str(source).map_err(|e| locator.toml_error(&e))?,
+        };
+        let sources = resolve(&mut tree, Path::new(file), locator)?;
+        let composed = toml::to_string(&tree).unwrap_or_default();
+        Ok(Self {
+            source: source.to_string(),
+            file: file.to_string(),
+            tree,
+            sources,
+            composed,
+        })
+    }
+
+    /// The stage with `overrides` applied (`--set` assignments, in order), deserialized and
+    /// validated; an error names the file's line:column or the `--set` that caused it.
+    pub fn load(&self, overrides: &[String]) -> Result<LoadedStage, InputError> {
+        let mut tree = self.tree.clone();
+        let mut set_keys = Vec::new();
+        for o in overrides {
+            set_keys.push(
+                apply_override(&mut tree, o)
+                    .map_err(|m| InputError::new(format!("--set {o}"), m))?,
+            );
+        }
+        let config: StageConfig = deserialize_tracked(tree, &self.sources, &set_keys)?;
+        config
+            .validate()
+            .map_err(|e| param_error(&self.sources, &e, &set_keys))?;
+        Ok(LoadedStage {
+            config,
+            source: self.source.clone(),
+            file: self.file.clone(),
+            overrides: overrides.to_vec(),
+            referenced: self.sources.referenced_files(),
+            composed: self.composed.clone(),
+        })
+    }
 }
 
 /// The bytes of a file as text; invalid UTF-8 is refused at its byte offset (and the
@@ -73,41 +140,14 @@ pub fn text_of(bytes: Vec<u8>, file: &str) -> Result<String, InputError> {
     })
 }
 
-/// Parses a stage from text; `file` names it in messages and is the path references
-/// (`from = "FILE#PATH"`) are resolved against. JSON if it starts with `{`.
+/// Parses a stage from text with `overrides` ([`StageSource::parse`], then
+/// [`StageSource::load`]).
 pub fn parse_stage(
     source: &str,
     file: &str,
     overrides: &[String],
 ) -> Result<LoadedStage, InputError> {
-    let format = Format::sniff(source);
-    let locator = Locator::new(source, file, format);
-    let mut tree: toml::Table = match format {
-        Format::Json => serde_json::from_str(source).map_err(|e| {
-            InputError::new(file, strip_position(&e.to_string())).at(e.line(), e.column())
-        })?,
-        Format::Toml => toml::from_str(source).map_err(|e| locator.toml_error(&e))?,
-    };
-    let sources = resolve(&mut tree, Path::new(file), locator)?;
-    let composed = toml::to_string(&tree).unwrap_or_default();
-    let mut set_keys = Vec::new();
-    for o in overrides {
-        set_keys.push(
-            apply_override(&mut tree, o).map_err(|m| InputError::new(format!("--set {o}"), m))?,
-        );
-    }
-    let config: StageConfig = deserialize_tracked(tree, &sources, &set_keys)?;
-    config
-        .validate()
-        .map_err(|e| param_error(&sources, &e, &set_keys))?;
-    Ok(LoadedStage {
-        config,
-        source: source.to_string(),
-        file: file.to_string(),
-        overrides: overrides.to_vec(),
-        referenced: sources.referenced_files(),
-        composed,
-    })
+    StageSource::parse(source, file)?.load(overrides)
 }
 
 /// Reads a stage for `check`: the same as [`load_stage`].

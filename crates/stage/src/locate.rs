@@ -283,6 +283,22 @@ fn json_keys(b: &[u8], i: &mut usize, path: &str, out: &mut Index) {
             *i += 1;
         }
     }
+    /// After an element of an object or array: skips a `,` (true: another element
+    /// follows) or the `close` bracket (false: done); anything else is malformed (false).
+    fn next_element(b: &[u8], i: &mut usize, close: u8) -> bool {
+        ws(b, i);
+        match b.get(*i) {
+            Some(b',') => {
+                *i += 1;
+                true
+            }
+            Some(&c) if c == close => {
+                *i += 1;
+                false
+            }
+            _ => false,
+        }
+    }
     /// Skips a string starting at `*i` (a `"`), returning its raw contents.
     fn string<'a>(b: &'a [u8], i: &mut usize) -> &'a [u8] {
         let start = *i + 1;
@@ -320,14 +336,8 @@ fn json_keys(b: &[u8], i: &mut usize, path: &str, out: &mut Index) {
                 ws(b, i);
                 out.values.push((here.clone(), *i));
                 json_keys(b, i, &here, out);
-                ws(b, i);
-                match b.get(*i) {
-                    Some(b',') => *i += 1,
-                    Some(b'}') => {
-                        *i += 1;
-                        return;
-                    }
-                    _ => return,
+                if !next_element(b, i, b'}') {
+                    return;
                 }
             }
         }
@@ -353,14 +363,8 @@ fn json_keys(b: &[u8], i: &mut usize, path: &str, out: &mut Index) {
                     return;
                 }
                 index += 1;
-                ws(b, i);
-                match b.get(*i) {
-                    Some(b',') => *i += 1,
-                    Some(b']') => {
-                        *i += 1;
-                        return;
-                    }
-                    _ => return,
+                if !next_element(b, i, b']') {
+                    return;
                 }
             }
         }

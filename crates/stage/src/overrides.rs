@@ -32,20 +32,7 @@ pub fn apply_override(tree: &mut toml::Table, assignment: &str) -> Result<Overri
     if segments.iter().any(|s| s.is_empty()) {
         return Err("empty key segment".into());
     }
-    let axis_names: Vec<String> = tree
-        .get("axis")
-        .and_then(|a| a.as_array())
-        .map(|a| {
-            a.iter()
-                .map(|t| {
-                    t.get("name")
-                        .and_then(|n| n.as_str())
-                        .unwrap_or("")
-                        .to_string()
-                })
-                .collect()
-        })
-        .unwrap_or_default();
+    let axis_names = axis_names(tree);
     let first = segments.remove(0);
     let (mut table, mut path): (&mut toml::Table, String) = if let Some(i) =
         axis_names.iter().position(|n| n == first)
@@ -113,4 +100,21 @@ fn axis_table(tree: &mut toml::Table, i: usize) -> Result<&mut toml::Table, Stri
         .and_then(|a| a.get_mut(i))
         .and_then(|t| t.as_table_mut())
         .ok_or_else(|| format!("axis[{i}] is not a table"))
+}
+
+/// The names of the stage tree's `[[axis]]` tables, in order (`""` where one has no name).
+pub(crate) fn axis_names(tree: &toml::Table) -> Vec<String> {
+    tree.get("axis")
+        .and_then(|a| a.as_array())
+        .map(|a| {
+            a.iter()
+                .map(|t| {
+                    t.get("name")
+                        .and_then(|n| n.as_str())
+                        .unwrap_or("")
+                        .to_string()
+                })
+                .collect()
+        })
+        .unwrap_or_default()
 }
