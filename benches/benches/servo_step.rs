@@ -10,8 +10,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use resodrive::core::Real;
 use resodrive::friction::{Coulomb, FrictionLaw, LuGre};
-use resodrive::sim::batch::{MonoAxis, concrete};
-use resodrive::sim::bench_cases::{DRIVES, LAWS, case_stage, case_trajectories, ramp};
+use resodrive::bench::{MonoAxis, concrete};
+use resodrive::bench::cases::{DRIVES, LAWS, case_stage, case_trajectories, ramp};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::stage::StageConfig;
 use std::hint::black_box;

@@ -3,9 +3,9 @@
 //! the same stages: `single_axis/<law>/<drive>` (`stages/piline-single-axis.toml` with
 //! `--set` overrides) and `xy_stage/lugre/dsdf` (`stages/u781-xy.toml`).
 
-use crate::stage::{StageConfig, load_stage};
-use crate::trajectory::{Trajectory, circle_smooth};
 use resodrive_core::{Error, Real};
+use resodrive_sim::stage::{StageConfig, StageSource};
+use resodrive_sim::trajectory::{Trajectory, circle_smooth};
 use std::path::Path;
 
 /// Friction laws of the single-axis cases.
@@ -43,12 +43,19 @@ pub fn overrides(axis: &str, law: &str, drive: &str, mass_kg: Real) -> Vec<Strin
 /// Loads `file` with every axis set to `law` and `drive` ([`overrides`], σ1 from each
 /// axis' carried mass).
 pub fn case_stage(file: &Path, law: &str, drive: &str) -> Result<StageConfig, Error> {
-    let plain = load_stage(file, &[])?.config;
+    let source = StageSource::read(file)?;
+    Ok(source.load(&case_overrides(&source, law, drive)?)?.config)
+}
+
+/// The overrides of [`case_stage`] for the stage read from `source`: [`overrides`] of every
+/// axis, σ1 from the mass each carries in the stage as written.
+fn case_overrides(source: &StageSource, law: &str, drive: &str) -> Result<Vec<String>, Error> {
+    let plain = source.load(&[])?.config;
     let mut sets = Vec::new();
     for (i, axis) in plain.axes.iter().enumerate() {
         sets.extend(overrides(&axis.name, law, drive, plain.carried_mass_kg(i)));
     }
-    Ok(load_stage(file, &sets)?.config)
+    Ok(sets)
 }
 
 /// The case of the friction-compensating controller: the LuGre/DSDF single axis with its
@@ -57,19 +64,15 @@ pub fn case_stage(file: &Path, law: &str, drive: &str) -> Result<StageConfig, Er
 pub const COMPENSATED_CASE: &str = "single_axis/lugre/dsdf+lugre_compensated";
 
 /// [`case_stage`] of `law` and `drive` with every axis' controller replaced by a
-/// `lugre_compensated` one around it ([`crate::reproduce::compare::controller_overrides`]).
+/// `lugre_compensated` one around it
+/// ([`resodrive_sim::reproduce::compare::controller_overrides`]).
 pub fn compensated_case_stage(file: &Path, law: &str, drive: &str) -> Result<StageConfig, Error> {
-    let plain = load_stage(file, &[])?.config;
-    let mut sets = Vec::new();
-    for (i, axis) in plain.axes.iter().enumerate() {
-        sets.extend(overrides(&axis.name, law, drive, plain.carried_mass_kg(i)));
-    }
-    let cased = load_stage(file, &sets)?;
-    sets.extend(crate::reproduce::compare::controller_overrides(
-        &cased,
-        crate::reproduce::LUGRE_COMPENSATED,
-    )?);
-    Ok(load_stage(file, &sets)?.config)
+    use resodrive_sim::reproduce::{LUGRE_COMPENSATED, compare::controller_overrides};
+    let source = StageSource::read(file)?;
+    let mut sets = case_overrides(&source, law, drive)?;
+    let cased = source.load(&sets)?;
+    sets.extend(controller_overrides(&cased, LUGRE_COMPENSATED)?);
+    Ok(source.load(&sets)?.config)
 }
 
 /// A ramp at `velocity_m_s` [m/s] from 0 with a 0.1 m/s² start.

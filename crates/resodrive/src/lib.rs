@@ -7,6 +7,7 @@
 //! name a plugin.
 #![warn(missing_docs)]
 
+pub use resodrive_bench as bench;
 pub use resodrive_control as control;
 pub use resodrive_core as core;
 pub use resodrive_drive as drive;

@@ -13,7 +13,6 @@
 #![warn(missing_docs)]
 
 pub mod batch;
-pub mod bench_cases;
 pub mod encoder;
 pub mod engine;
 pub mod experiment;

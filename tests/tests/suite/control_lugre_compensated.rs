@@ -99,12 +99,7 @@ fn bad_values_exit_2_naming_the_key() {
         ("x.controller.feedback.kp_per_m=-1", "feedback.kp_per_m"),
         ("x.controller.velocity_source=predicted", "velocity_source"),
     ] {
-        let out = common::resodrive([
-            "check".as_ref(),
-            file.as_os_str(),
-            "--set".as_ref(),
-            set.as_ref(),
-        ]);
+        let out = common::resodrive_with_sets("check", &file, &[set]);
         let message = common::stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{set}: {message}");
         assert!(
@@ -165,7 +160,7 @@ fn the_matched_observer_lowers_the_plain_pids_tracking_error() {
 #[test]
 fn no_servo_step_of_the_compensated_case_allocates() {
     use crate::alloc_support;
-    use resodrive::sim::bench_cases::{compensated_case_stage, ramp};
+    use resodrive::bench::cases::{compensated_case_stage, ramp};
     use resodrive::sim::engine::Engine;
     alloc_support::assert_counting();
     resodrive::link_plugins();

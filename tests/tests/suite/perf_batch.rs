@@ -5,7 +5,7 @@ use crate::perf_support;
 
 use perf_support::case_stage;
 use resodrive::sim::batch::{run_batch, run_members, with_threads};
-use resodrive::sim::bench_cases::ramp;
+use resodrive::bench::cases::ramp;
 use resodrive::sim::experiment::{self, RunOutcome, RunSpec};
 use std::sync::atomic::AtomicBool;
 

@@ -13,8 +13,8 @@ use resodrive::core::ParamError;
 use resodrive::core::{AxisFrame, Real, SubstepFrame, TraceSink};
 use resodrive::friction::{ContactInput, ContactOutput, Coulomb, FrictionLaw, LuGre, Stribeck};
 use resodrive::motor::CycleOutput;
-use resodrive::sim::batch::{MonoAxis, concrete};
-use resodrive::sim::bench_cases::{DRIVES, LAWS, ramp};
+use resodrive::bench::{MonoAxis, concrete};
+use resodrive::bench::cases::{DRIVES, LAWS, ramp};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::stage::{StageConfig, load_stage};
 use resodrive::sim::trajectory::Trajectory;
@@ -53,14 +53,14 @@ fn same_as_engine<D: FrictionLaw + ?Sized, G: FrictionLaw + ?Sized>(
                 axis.state.velocity_m_s.to_bits()
             ),
             (
-                mono.state.position_m.to_bits(),
-                mono.state.velocity_m_s.to_bits()
+                mono.axis().state.position_m.to_bits(),
+                mono.axis().state.velocity_m_s.to_bits()
             ),
             "{label}: state differs at cycle {k}"
         );
         assert_eq!(
             bits(&axis.output),
-            bits(&mono.output),
+            bits(&mono.axis().output),
             "{label}: cycle output differs at cycle {k}"
         );
         if axis.state.velocity_m_s != 0.0 {

@@ -10,7 +10,7 @@ use crate::perf_support;
 use alloc_support::count;
 use perf_support::case_stage;
 use resodrive::core::{AxisFrame, Real, SubstepFrame, TraceSink};
-use resodrive::sim::bench_cases::{DRIVES, LAWS, ramp};
+use resodrive::bench::cases::{DRIVES, LAWS, ramp};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::trajectory::circle_smooth;
 

@@ -18,8 +18,9 @@
 
 use resodrive::core::{Error, Real};
 use resodrive::friction::{Coulomb, FrictionLaw, LuGre};
-use resodrive::sim::batch::{MonoAxis, concrete, run_batch, with_threads};
-use resodrive::sim::bench_cases::{
+use resodrive::bench::{MonoAxis, concrete};
+use resodrive::sim::batch::{run_batch, with_threads};
+use resodrive::bench::cases::{
     COMPENSATED_CASE, DRIVES, LAWS, case_stage, case_trajectories, compensated_case_stage,
 };
 use resodrive::sim::engine::Engine;
@@ -340,60 +341,41 @@ pub fn run(args: Args) -> Result<(), Error> {
         }
     }
     let mut cases = Vec::new();
+    let mut measure = |name: String, stage: StageConfig, stack: bool| {
+        let traj = case_trajectories(&stage, velocity);
+        let make = || {
+            if stack {
+                Engine::new(&stage, traj.clone(), 0)
+            } else {
+                Engine::without_stack(&stage, traj.clone(), 0)
+            }
+        };
+        let r = rate(reps, each, make, |e| e.step(&mut ()));
+        let c = case_result(name, &stage, r);
+        say(format!(
+            "  {:<32} {:>10.0} steps/s {:>7.1}× real time {:>7.2} ns/substep",
+            c.name, c.servo_steps_per_s, c.realtime_factor, c.ns_per_substep
+        ));
+        cases.push(c);
+    };
     for law in LAWS {
         for drive in DRIVES {
-            if !wanted(&format!("single_axis/{law}/{drive}")) {
-                continue;
+            let name = format!("single_axis/{law}/{drive}");
+            if wanted(&name) {
+                // A lone horizontal axis: the rigid stack's loads are static (the same
+                // numbers either way, `stack_single_axis` test), so the engine runs
+                // without it.
+                measure(name, case_stage(&single, law, drive)?, false);
             }
-            let stage = case_stage(&single, law, drive)?;
-            let traj = case_trajectories(&stage, velocity);
-            // A lone horizontal axis: the rigid stack's loads are static (the same numbers
-            // either way, `stack_single_axis` test), so the engine runs without it.
-            let r = rate(
-                reps,
-                each,
-                || Engine::without_stack(&stage, traj.clone(), 0),
-                |e| e.step(&mut ()),
-            );
-            let c = case_result(format!("single_axis/{law}/{drive}"), &stage, r);
-            say(format!(
-                "  {:<32} {:>10.0} steps/s {:>7.1}× real time {:>7.2} ns/substep",
-                c.name, c.servo_steps_per_s, c.realtime_factor, c.ns_per_substep
-            ));
-            cases.push(c);
         }
     }
     if wanted(COMPENSATED_CASE) {
         let stage = compensated_case_stage(&single, "lugre", "dsdf")?;
-        let traj = case_trajectories(&stage, velocity);
-        let r = rate(
-            reps,
-            each,
-            || Engine::without_stack(&stage, traj.clone(), 0),
-            |e| e.step(&mut ()),
-        );
-        let c = case_result(COMPENSATED_CASE.into(), &stage, r);
-        say(format!(
-            "  {:<32} {:>10.0} steps/s {:>7.1}× real time {:>7.2} ns/substep",
-            c.name, c.servo_steps_per_s, c.realtime_factor, c.ns_per_substep
-        ));
-        cases.push(c);
+        measure(COMPENSATED_CASE.into(), stage, false);
     }
     if wanted("xy_stage/lugre/dsdf") {
         let stage = case_stage(&xy, "lugre", "dsdf")?;
-        let traj = case_trajectories(&stage, velocity);
-        let r = rate(
-            reps,
-            each,
-            || Engine::new(&stage, traj.clone(), 0),
-            |e| e.step(&mut ()),
-        );
-        let c = case_result("xy_stage/lugre/dsdf".into(), &stage, r);
-        say(format!(
-            "  {:<32} {:>10.0} steps/s {:>7.1}× real time {:>7.2} ns/substep",
-            c.name, c.servo_steps_per_s, c.realtime_factor, c.ns_per_substep
-        ));
-        cases.push(c);
+        measure("xy_stage/lugre/dsdf".into(), stage, true);
     }
 
     let dispatch_overhead = if wanted("dispatch") {

@@ -1,21 +1,21 @@
 //! Pieces several subcommands share: loading a stage with overrides, progress bars, JSON.
 
 use resodrive::core::Error;
-use resodrive::sim::stage::{LoadedStage, load_stage};
+use resodrive::sim::stage::{LoadedStage, StageSource};
 use std::io::IsTerminal;
 use std::path::Path;
 
 /// Loads `path` with `--set` overrides; `--drive T` is `--set <axis>.drive.type=T` on every axis.
 pub fn load(path: &Path, sets: &[String], drive: Option<&str>) -> Result<LoadedStage, Error> {
+    let source = StageSource::read(path)?;
     let mut overrides = sets.to_vec();
     if let Some(drive) = drive {
-        // Read the axis names first (without overrides) to expand `--drive`.
-        let plain = load_stage(path, &[])?;
-        for axis in &plain.config.axes {
+        // The axis names of the stage as written (without overrides) expand `--drive`.
+        for axis in &source.load(&[])?.config.axes {
             overrides.push(format!("{}.drive.type={drive}", axis.name));
         }
     }
-    Ok(load_stage(path, &overrides)?)
+    Ok(source.load(&overrides)?)
 }
 
 /// The name standard output goes by in errors ([`write_stdout`]).
