@@ -1,5 +1,5 @@
-//! Helpers shared by the laws: signs, the Stribeck decay, the exact exponential relaxation
-//! and the Karnopp stick logic.
+//! Helpers shared by the laws: signs, the sliding steady state, the coefficient accessors,
+//! the Stribeck decay, the exact exponential relaxation and the Karnopp stick logic.
 
 use crate::{ContactInput, ContactOutput};
 use resodrive_core::{ParamError, Real};
@@ -15,6 +15,39 @@ pub(crate) fn sgn(v: Real) -> Real {
         0.0
     }
 }
+
+/// The steady-state force [N] of a law that slides at velocity `velocity_m_s` [m/s] with
+/// the level `level(|v|)` [N] and the viscous coefficient `sigma2_n_s_per_m` [N s/m]:
+/// `sgn(v)·level(|v|) + σ2 v`; 0 without a positive normal load `normal_load_n` [N].
+#[inline]
+pub(crate) fn sliding_steady_state(
+    velocity_m_s: Real,
+    normal_load_n: Real,
+    sigma2_n_s_per_m: Real,
+    level: impl FnOnce(Real) -> Real,
+) -> Real {
+    if !(normal_load_n > 0.0) {
+        return 0.0;
+    }
+    sgn(velocity_m_s) * level(velocity_m_s.abs()) + sigma2_n_s_per_m * velocity_m_s
+}
+
+/// [`FrictionLaw::mu_static`](crate::FrictionLaw::mu_static) and
+/// [`FrictionLaw::mu_dynamic`](crate::FrictionLaw::mu_dynamic) of a law that keeps them in
+/// fields of those names (`coefficient_accessors!()`), or in those of a parameter field
+/// (`coefficient_accessors!(params)`).
+macro_rules! coefficient_accessors {
+    ($($field:ident)?) => {
+        fn mu_static(&self) -> Real {
+            self$(.$field)?.mu_static
+        }
+
+        fn mu_dynamic(&self) -> Real {
+            self$(.$field)?.mu_dynamic
+        }
+    };
+}
+pub(crate) use coefficient_accessors;
 
 /// Below this argument [`exp_neg`] and [`exp_relax`] take `e^{−x}` and `e^{−x} − 1` from
 /// their Taylor polynomials instead of libm (docs/performance.md): 2⁻¹³ ≈ 1.2e-4, where the first term

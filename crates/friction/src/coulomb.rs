@@ -1,6 +1,6 @@
 //! Coulomb friction with stiction and Karnopp-style exact stick.
 
-use crate::common::{karnopp_step, validate_common};
+use crate::common::{coefficient_accessors, karnopp_step, validate_common};
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};
 use serde::{Deserialize, Serialize};
@@ -79,13 +79,7 @@ impl FrictionLaw for Coulomb {
             + self.sigma2_n_s_per_m * velocity_m_s
     }
 
-    fn mu_static(&self) -> Real {
-        self.mu_static
-    }
-
-    fn mu_dynamic(&self) -> Real {
-        self.mu_dynamic
-    }
+    coefficient_accessors!();
 
     fn validate(&self) -> Result<(), ParamError> {
         validate_common(self.mu_static, self.mu_dynamic, self.sigma2_n_s_per_m)

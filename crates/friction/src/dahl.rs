@@ -1,6 +1,6 @@
 //! The Dahl model (Dahl 1968/1976): rate-independent presliding hysteresis.
 
-use crate::common::{exp_relax, limit, sgn};
+use crate::common::{exp_relax, limit, sgn, sliding_steady_state};
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};
 use serde::{Deserialize, Serialize};
@@ -140,10 +140,10 @@ impl FrictionLaw for Dahl {
     }
 
     fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {
-        if !(normal_load_n > 0.0) {
-            return 0.0;
-        }
-        sgn(velocity_m_s) * self.mu_dynamic * normal_load_n + self.sigma2_n_s_per_m * velocity_m_s
+        // sgn(v) is ±1 or 0, so grouping μd·N first changes no bit.
+        sliding_steady_state(velocity_m_s, normal_load_n, self.sigma2_n_s_per_m, |_| {
+            self.mu_dynamic * normal_load_n
+        })
     }
 
     fn mu_static(&self) -> Real {

@@ -1,7 +1,7 @@
 //! The Generalized Maxwell-Slip model (Al-Bender, Lampaert, Swevers 2005).
 
 use crate::common::{
-    default_stribeck_exponent, exp_relax_increments, limit, sgn, stribeck_decay, validate_common,
+    default_stribeck_exponent, coefficient_accessors, exp_relax_increments, limit, sgn, sliding_steady_state, stribeck_decay, validate_common,
     validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
@@ -201,21 +201,15 @@ impl FrictionLaw for Gms {
     }
 
     fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {
-        if !(normal_load_n > 0.0) {
-            return 0.0;
-        }
+        // sgn(v) is ±1 or 0, so taking the share into the level changes no bit.
         let share: Real = self.params.element_capacity_fractions.iter().sum();
-        sgn(velocity_m_s) * share * self.level(velocity_m_s.abs(), normal_load_n)
-            + self.params.sigma2_n_s_per_m * velocity_m_s
+        let sigma2 = self.params.sigma2_n_s_per_m;
+        sliding_steady_state(velocity_m_s, normal_load_n, sigma2, |speed| {
+            share * self.level(speed, normal_load_n)
+        })
     }
 
-    fn mu_static(&self) -> Real {
-        self.params.mu_static
-    }
-
-    fn mu_dynamic(&self) -> Real {
-        self.params.mu_dynamic
-    }
+    coefficient_accessors!(params);
 
     fn validate(&self) -> Result<(), ParamError> {
         let p = &self.params;

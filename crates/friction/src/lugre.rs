@@ -1,7 +1,7 @@
 //! The LuGre bristle model (Canudas de Wit, Olsson, Åström, Lischinsky 1995).
 
 use crate::common::{
-    MEDIUM_ARGUMENT, SMALL_ARGUMENT, default_stribeck_exponent, exp_relax_increments, limit, sgn,
+    MEDIUM_ARGUMENT, SMALL_ARGUMENT, default_stribeck_exponent, coefficient_accessors, exp_relax_increments, limit, sgn, sliding_steady_state,
     stribeck_decay, validate_common, validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
@@ -364,20 +364,12 @@ impl FrictionLaw for LuGre {
     }
 
     fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {
-        if !(normal_load_n > 0.0) {
-            return 0.0;
-        }
-        sgn(velocity_m_s) * self.level(velocity_m_s.abs(), normal_load_n)
-            + self.sigma2_n_s_per_m * velocity_m_s
+        sliding_steady_state(velocity_m_s, normal_load_n, self.sigma2_n_s_per_m, |speed| {
+            self.level(speed, normal_load_n)
+        })
     }
 
-    fn mu_static(&self) -> Real {
-        self.mu_static
-    }
-
-    fn mu_dynamic(&self) -> Real {
-        self.mu_dynamic
-    }
+    coefficient_accessors!();
 
     fn validate(&self) -> Result<(), ParamError> {
         validate_common(self.mu_static, self.mu_dynamic, self.sigma2_n_s_per_m)?;

@@ -1,7 +1,7 @@
 //! Stribeck friction with stiction and Karnopp-style exact stick.
 
 use crate::common::{
-    default_stribeck_exponent, karnopp_step, sgn, stribeck_decay, validate_common,
+    coefficient_accessors, default_stribeck_exponent, karnopp_step, sliding_steady_state, stribeck_decay, validate_common,
     validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
@@ -101,20 +101,12 @@ impl FrictionLaw for Stribeck {
     }
 
     fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {
-        if !(normal_load_n > 0.0) {
-            return 0.0;
-        }
-        sgn(velocity_m_s) * self.level(velocity_m_s.abs(), normal_load_n)
-            + self.sigma2_n_s_per_m * velocity_m_s
+        sliding_steady_state(velocity_m_s, normal_load_n, self.sigma2_n_s_per_m, |speed| {
+            self.level(speed, normal_load_n)
+        })
     }
 
-    fn mu_static(&self) -> Real {
-        self.mu_static
-    }
-
-    fn mu_dynamic(&self) -> Real {
-        self.mu_dynamic
-    }
+    coefficient_accessors!();
 
     fn validate(&self) -> Result<(), ParamError> {
         validate_common(self.mu_static, self.mu_dynamic, self.sigma2_n_s_per_m)?;
