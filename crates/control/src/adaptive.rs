@@ -26,7 +26,8 @@ use resodrive_core::{ParamError, Real, Setpoint};
 
 use crate::Controller;
 use crate::pid::{
-    PidGains, PidShaping, PidState, default_effort_limit, shaping_from, validate_shaping,
+    PidGains, PidShaping, PidState, default_effort_limit, shaped_pid_methods, shaping_from,
+    validate_shaping,
 };
 
 /// One point of a gain-schedule table.
@@ -165,44 +166,7 @@ impl AdaptivePid {
         self.gains_at_rest().scaled(self.gain_scale(speed_m_s))
     }
 
-    /// The feed-forward, filter and limits with defaults filled in.
-    pub fn shaping(&self) -> PidShaping {
-        shaping_from(
-            self.kff_s_per_m,
-            self.kaff_s2_per_m,
-            self.derivative_filter_hz,
-            self.effort_limit,
-            self.integrator_limit,
-            self.deadband_compensation,
-            self.deadband_error_m,
-        )
-    }
-
-    /// The controller's memory (integral, last terms).
-    pub fn state(&self) -> &PidState {
-        &self.state
-    }
-
-    /// One cycle of the law with `extra_effort` [effort] added before saturation and
-    /// anti-windup ([`PidState::step_with_feed_forward`]).
-    pub fn effort_with_feed_forward(
-        &mut self,
-        setpoint: &Setpoint,
-        measured_m: Real,
-        period_s: Real,
-        extra_effort: Real,
-    ) -> Real {
-        let gains = self.gains_at(setpoint.velocity_m_s);
-        let shaping = self.shaping();
-        self.state.step_with_feed_forward(
-            &gains,
-            &shaping,
-            setpoint,
-            measured_m,
-            period_s,
-            extra_effort,
-        )
-    }
+    shaped_pid_methods!(|pid, setpoint| pid.gains_at(setpoint.velocity_m_s));
 }
 
 /// Piecewise-linear g(speed) through `table` (validated: non-empty, speeds increasing),

@@ -33,6 +33,58 @@ use std::f64::consts::TAU;
 
 use crate::Controller;
 
+/// The methods `pid` and `adaptive_pid` share over their common keys (`kff_s_per_m` …
+/// `deadband_error_m`) and their `state`: `shaping()`, `state()` and
+/// `effort_with_feed_forward()`, the latter with the gains `$gains(self, setpoint)` of the
+/// cycle.
+macro_rules! shaped_pid_methods {
+    (|$pid:ident, $setpoint:ident| $gains:expr) => {
+        /// The feed-forward, filter and limits with defaults filled in.
+        pub fn shaping(&self) -> PidShaping {
+            shaping_from(
+                self.kff_s_per_m,
+                self.kaff_s2_per_m,
+                self.derivative_filter_hz,
+                self.effort_limit,
+                self.integrator_limit,
+                self.deadband_compensation,
+                self.deadband_error_m,
+            )
+        }
+
+        /// The controller's memory (integral, last terms).
+        pub fn state(&self) -> &PidState {
+            &self.state
+        }
+
+        /// One cycle of the law with `extra_effort` [effort] added before saturation and
+        /// anti-windup ([`PidState::step_with_feed_forward`]): how a controller built on
+        /// this one adds its own feed-forward without copying the law.
+        pub fn effort_with_feed_forward(
+            &mut self,
+            setpoint: &Setpoint,
+            measured_m: Real,
+            period_s: Real,
+            extra_effort: Real,
+        ) -> Real {
+            let gains = {
+                let ($pid, $setpoint) = (&*self, setpoint);
+                $gains
+            };
+            let shaping = self.shaping();
+            self.state.step_with_feed_forward(
+                &gains,
+                &shaping,
+                setpoint,
+                measured_m,
+                period_s,
+                extra_effort,
+            )
+        }
+    };
+}
+pub(crate) use shaped_pid_methods;
+
 /// The three feedback gains of one PID evaluation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PidGains {
@@ -360,45 +412,7 @@ impl Pid {
         }
     }
 
-    /// The feed-forward, filter and limits with defaults filled in.
-    pub fn shaping(&self) -> PidShaping {
-        shaping_from(
-            self.kff_s_per_m,
-            self.kaff_s2_per_m,
-            self.derivative_filter_hz,
-            self.effort_limit,
-            self.integrator_limit,
-            self.deadband_compensation,
-            self.deadband_error_m,
-        )
-    }
-
-    /// The controller's memory (integral, last terms).
-    pub fn state(&self) -> &PidState {
-        &self.state
-    }
-
-    /// One cycle of the law with `extra_effort` [effort] added before saturation and
-    /// anti-windup ([`PidState::step_with_feed_forward`]): how a controller built on this one
-    /// adds its own feed-forward without copying the law.
-    pub fn effort_with_feed_forward(
-        &mut self,
-        setpoint: &Setpoint,
-        measured_m: Real,
-        period_s: Real,
-        extra_effort: Real,
-    ) -> Real {
-        let gains = self.gains();
-        let shaping = self.shaping();
-        self.state.step_with_feed_forward(
-            &gains,
-            &shaping,
-            setpoint,
-            measured_m,
-            period_s,
-            extra_effort,
-        )
-    }
+    shaped_pid_methods!(|pid, _setpoint| pid.gains());
 }
 
 /// Builds a [`PidShaping`] from the optional stage keys (absent filter → 0, absent
