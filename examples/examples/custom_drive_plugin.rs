@@ -16,7 +16,7 @@
 
 use resodrive::core::{Error, ParamError, Real};
 use resodrive::drive::{
-    DriveScheme, Electrode, ModeDirection, ServoClock, Tone, Waveform, sanitize_effort,
+    DriveScheme, Electrode, ModeDirection, ServoClock, Tone, Waveform, sanitize_amplitude, sanitize_effort,
 };
 use resodrive::sim::experiment::{self, RunSpec};
 use resodrive::sim::stage::parse_stage;
@@ -59,11 +59,7 @@ impl DriveScheme for Burst {
         max_amplitude_n: Real,
     ) -> Waveform {
         let u = sanitize_effort(effort);
-        let a_max = if max_amplitude_n.is_finite() {
-            max_amplitude_n.max(0.0)
-        } else {
-            0.0
-        };
+        let a_max = sanitize_amplitude(max_amplitude_n);
         // Below the burst level: add u/burst_effort to the accumulator and fire a burst in
         // the accumulator's direction whenever it holds a whole one.
         let drive = if u.abs() >= self.burst_effort {

@@ -9,7 +9,7 @@
 //! [`WaveformEvaluator`](crate::WaveformEvaluator) anchors itself with it at every servo
 //! cycle start.
 
-use resodrive_core::{Real, Tone, WaveShape, Waveform};
+use resodrive_core::{Electrode, Real, Tone, WaveShape, Waveform};
 use std::f64::consts::{PI, TAU};
 
 /// Phase of a sinusoid of frequency `frequency_hz` [Hz] and phase `phase_rad` [rad] at
@@ -132,6 +132,28 @@ pub fn sanitize_effort(effort: Real) -> Real {
         effort.clamp(-1.0, 1.0)
     } else {
         0.0
+    }
+}
+
+/// The full-voltage amplitude a_max [N] as the drive schemes use it: `max_amplitude_n`,
+/// or 0 where it is negative or not finite, so that no NaN reaches the motor.
+#[inline]
+pub fn sanitize_amplitude(max_amplitude_n: Real) -> Real {
+    if max_amplitude_n.is_finite() {
+        max_amplitude_n.max(0.0)
+    } else {
+        0.0
+    }
+}
+
+/// The electrode that drives the slider the way of effort `u`: [`Electrode::Forward`] for
+/// u ≥ 0, [`Electrode::Reverse`] below.
+#[inline]
+pub fn electrode_for(u: Real) -> Electrode {
+    if u >= 0.0 {
+        Electrode::Forward
+    } else {
+        Electrode::Reverse
     }
 }
 

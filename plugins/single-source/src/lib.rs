@@ -11,7 +11,7 @@
 
 use resodrive_core::{ParamError, Real};
 use resodrive_drive::{
-    DriveScheme, Electrode, ModeDirection, ServoClock, Tone, Waveform, sanitize_effort,
+    DriveScheme, Electrode, electrode_for, ModeDirection, ServoClock, Tone, Waveform, sanitize_amplitude, sanitize_effort,
 };
 
 /// Called by the facade so the linker keeps this crate and its typetag registration.
@@ -56,17 +56,9 @@ impl DriveScheme for SingleSource {
         max_amplitude_n: Real,
     ) -> Waveform {
         let u = sanitize_effort(effort);
-        let a_max = if max_amplitude_n.is_finite() {
-            max_amplitude_n.max(0.0)
-        } else {
-            0.0
-        };
+        let a_max = sanitize_amplitude(max_amplitude_n);
         let mut waveform = Waveform::silent();
-        waveform.electrode = if u >= 0.0 {
-            Electrode::Forward
-        } else {
-            Electrode::Reverse
-        };
+        waveform.electrode = electrode_for(u);
         waveform.push(Tone {
             amplitude_n: u.abs() * a_max,
             frequency_hz: self.f1_hz,

@@ -66,7 +66,7 @@
 
 use resodrive_core::{ParamError, Real};
 use resodrive_drive::{
-    DriveScheme, Electrode, ModeDirection, ServoClock, Tone, Waveform, sanitize_effort,
+    DriveScheme, Electrode, ModeDirection, ServoClock, Tone, Waveform, sanitize_amplitude, sanitize_effort,
 };
 use std::f64::consts::FRAC_PI_2;
 
@@ -143,11 +143,7 @@ impl TwoSourcePhase {
     /// is 0) and full-voltage amplitude `max_amplitude_n` [N] (the crate docs' mapping).
     pub fn command(&self, effort: Real, max_amplitude_n: Real) -> TwoSourceCommand {
         let u = sanitize_effort(effort);
-        let a_max = if max_amplitude_n.is_finite() {
-            max_amplitude_n.max(0.0)
-        } else {
-            0.0
-        };
+        let a_max = sanitize_amplitude(max_amplitude_n);
         let beta = self.amplitude_balance;
         let level = self.level_at_zero_effort + (1.0 - self.level_at_zero_effort) * u.abs();
         let share = a_max * level / (1.0 + beta);
