@@ -82,47 +82,32 @@ fn assert_reaches(drive: &str, velocity_mm_s: Real, duration_s: Real) {
 // many periods of any limit cycle (0.01 mm/s × 0.98 s ≈ 9.8 µm; 1 mm/s × 0.27 s ≈ 270 µm),
 // short enough for well under 10 s per test in release.
 
-#[test]
-fn single_source_ramp_0_01_mm_s() {
-    assert_reaches("single_source", 0.01, 1.25);
+/// One test per drive, velocity [mm/s] and duration [s]: [`assert_reaches`].
+macro_rules! ramp_tests {
+    ($($name:ident: $drive:literal, $velocity_mm_s:literal, $duration_s:literal;)*) => {
+        $(
+            #[test]
+            fn $name() {
+                assert_reaches($drive, $velocity_mm_s, $duration_s);
+            }
+        )*
+    };
 }
 
-#[test]
-fn single_source_ramp_0_1_mm_s() {
-    assert_reaches("single_source", 0.1, 0.75);
-}
-
-#[test]
-fn single_source_ramp_1_mm_s() {
-    assert_reaches("single_source", 1.0, 0.55);
-}
-
-#[test]
-fn dsdf_ramp_0_01_mm_s() {
-    assert_reaches("dsdf", 0.01, 1.25);
-}
-
-#[test]
-fn dsdf_ramp_0_1_mm_s() {
-    assert_reaches("dsdf", 0.1, 0.75);
-}
-
-#[test]
-fn dsdf_ramp_1_mm_s() {
-    assert_reaches("dsdf", 1.0, 0.55);
+ramp_tests! {
+    single_source_ramp_0_01_mm_s: "single_source", 0.01, 1.25;
+    single_source_ramp_0_1_mm_s: "single_source", 0.1, 0.75;
+    single_source_ramp_1_mm_s: "single_source", 1.0, 0.55;
+    dsdf_ramp_0_01_mm_s: "dsdf", 0.01, 1.25;
+    dsdf_ramp_0_1_mm_s: "dsdf", 0.1, 0.75;
+    dsdf_ramp_1_mm_s: "dsdf", 1.0, 0.55;
 }
 
 /// The ramp goes backwards too: the reverse electrode drives the slider at −0.1 mm/s.
 #[test]
 fn reverse_ramps_reach_their_velocity() {
     for drive in ["single_source", "dsdf"] {
-        let summary = ramp(drive, -0.1, 0.55);
-        let relative = (summary.mean_velocity_mm_s + 0.1) / 0.1;
-        assert!(
-            relative.abs() <= 0.05,
-            "{drive} at −0.1 mm/s: {} mm/s",
-            summary.mean_velocity_mm_s
-        );
+        assert_reaches(drive, -0.1, 0.55);
     }
 }
 

@@ -87,95 +87,107 @@ fn unknown_friction_type_in_a_table_lists_the_registered_laws() {
     assert_lists(&message, &registered("friction_laws"));
 }
 
-#[test]
-fn misspelt_axis_key_lists_the_allowed_keys() {
-    let message = check_fails_at(
+/// Fixtures located at their key whose message must also hold every listed piece:
+/// (fixture, the line's key text, which occurrence of it, key path, pieces).
+const LOCATED: &[(&str, &str, usize, &str, &[&str])] = &[
+    (
         "misspelt-axis-key",
         "carriage_mass = 0.3",
         0,
         "axis[0].carriage_mass",
-    );
-    assert!(
-        message.contains("unknown field `carriage_mass`"),
-        "{message}"
-    );
-    assert!(message.contains("`carriage_mass_kg`"), "{message}");
-}
-
-#[test]
-fn misspelt_key_in_a_plugin_table_names_the_key() {
-    let message = check_fails_at(
+        &["unknown field `carriage_mass`", "`carriage_mass_kg`"],
+    ),
+    (
         "misspelt-plugin-key",
         "mu_statik = 0.3",
         0,
         "axis[0].friction.mu_statik",
-    );
-    assert!(message.contains("`mu_static`"), "{message}");
-}
-
-#[test]
-fn misspelt_key_in_an_inline_plugin_table_names_the_key() {
-    let message = check_fails_at(
+        &["`mu_static`"],
+    ),
+    (
         "misspelt-inline-plugin-key",
         "kp = 1.0e6",
         0,
         "axis[0].controller.kp",
-    );
-    assert!(message.contains("`kp_per_m`"), "{message}");
-}
-
-#[test]
-fn negative_mass() {
-    let message = check_fails_at(
+        &["`kp_per_m`"],
+    ),
+    (
         "negative-mass",
         "carriage_mass_kg = -0.3",
         0,
         "axis[0].carriage_mass_kg",
-    );
-    assert!(message.contains("-0.3"), "{message}");
-}
-
-#[test]
-fn negative_preload() {
-    let message = check_fails_at(
+        &["-0.3"],
+    ),
+    (
         "negative-preload",
         "preload_n = -10.0",
         0,
         "axis[0].motor.preload_n",
-    );
-    assert!(message.contains("-10"), "{message}");
-    check_fails_at(
+        &["-10"],
+    ),
+    (
         "negative-guide-preload",
         "guide_preload_n = -5.0",
         0,
         "axis[0].guide_preload_n",
-    );
-}
-
-#[test]
-fn nan_and_infinity() {
-    let message = check_fails_at("nan", "mu_dynamic = nan", 0, "axis[0].friction.mu_dynamic");
-    assert!(message.contains("NaN"), "{message}");
-    let message = check_fails_at(
+        &[],
+    ),
+    (
+        "nan",
+        "mu_dynamic = nan",
+        0,
+        "axis[0].friction.mu_dynamic",
+        &["NaN"],
+    ),
+    (
         "infinity",
         "max_amplitude_n = inf",
         0,
         "axis[0].motor.max_amplitude_n",
-    );
-    assert!(message.contains("inf"), "{message}");
-}
-
-#[test]
-fn unsynchronized_dsdf_names_the_required_f2() {
-    let message = check_fails_at(
+        &["inf"],
+    ),
+    // f2 = f1 + f_servo = 156 kHz + 20 kHz (MODEL.md §5).
+    (
         "unsynchronized-dsdf",
         "f2_hz = 177000.0",
         0,
         "axis[0].drive.f2_hz",
-    );
-    // f2 = f1 + f_servo = 156 kHz + 20 kHz (MODEL.md §5).
-    assert!(message.contains("176000"), "{message}");
-    assert!(message.contains("allow_unsynchronized"), "{message}");
+        &["176000", "allow_unsynchronized"],
+    ),
+    (
+        "missing-parent",
+        "parent = \"q\"",
+        0,
+        "axis[1].parent",
+        &["`q`", "`base`", "`x`"],
+    ),
+    (
+        "duplicate-axis-name",
+        "name = \"x\"",
+        1,
+        "axis[1].name",
+        &["axis[0]"],
+    ),
+    (
+        "zero-direction",
+        "direction = [0.0, 0.0, 0.0]",
+        0,
+        "axis[0].direction",
+        &[],
+    ),
+];
+
+/// Misspelt keys name the right one, bad values quote themselves, and the stage's own
+/// constraints (dsdf's f2, parents, names, directions) say what is needed: each fixture of
+/// [`LOCATED`].
+#[test]
+fn bad_keys_and_values_are_located_and_explained() {
+    for &(fixture, needle, occurrence, key_path, pieces) in LOCATED {
+        let message = check_fails_at(fixture, needle, occurrence, key_path);
+        for piece in pieces {
+            assert!(message.contains(piece), "{fixture}: `{piece}` in {message}");
+        }
+    }
 }
 
 #[test]
@@ -206,43 +218,13 @@ fn too_few_substeps_names_the_smallest_that_works() {
     assert_eq!(out.status.code(), Some(2), "{}", common::stderr(&out));
 }
 
-#[test]
-fn parent_that_does_not_exist_lists_the_axes() {
-    let message = check_fails_at("missing-parent", "parent = \"q\"", 0, "axis[1].parent");
-    assert!(
-        message.contains("`q`") && message.contains("`base`") && message.contains("`x`"),
-        "{message}"
-    );
-}
-
-#[test]
-fn two_axes_with_one_name() {
-    let message = check_fails_at("duplicate-axis-name", "name = \"x\"", 1, "axis[1].name");
-    assert!(message.contains("axis[0]"), "{message}");
-}
-
-#[test]
-fn zero_direction_vector() {
-    check_fails_at(
-        "zero-direction",
-        "direction = [0.0, 0.0, 0.0]",
-        0,
-        "axis[0].direction",
-    );
-}
-
 /// `--set` on an axis the stage does not have: exit 2, the override named, the axes listed;
 /// `run` refuses it before simulating anything.
 #[test]
 fn set_on_an_unknown_axis_lists_the_axes() {
     let stage = common::piline_stage();
     for command in ["check", "inspect", "run"] {
-        let out = common::resodrive([
-            std::ffi::OsStr::new(command),
-            stage.as_os_str(),
-            "--set".as_ref(),
-            "y.drive.type=dsdf".as_ref(),
-        ]);
+        let out = common::resodrive_with_sets(command, &stage, &["y.drive.type=dsdf"]);
         let message = common::stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{command}: {message}");
         assert!(
@@ -274,12 +256,7 @@ fn bad_values_from_set_name_the_override() {
         ("x.carriage_mass_kg=-1", "axis[0].carriage_mass_kg", "-1"),
         ("x.drive.f2_hz=170000.0", "axis[0].drive.f2_hz", "176000"),
     ] {
-        let out = common::resodrive([
-            std::ffi::OsStr::new("check"),
-            stage.as_os_str(),
-            "--set".as_ref(),
-            set.as_ref(),
-        ]);
+        let out = common::resodrive_with_sets("check", &stage, &[set]);
         let message = common::stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{set}: {message}");
         assert!(

@@ -24,6 +24,18 @@ fn legs() -> [(f64, f64); 3] {
     [(t, SPEED_M_S), (2.0 * t, -SPEED_M_S), (2.0 * t, SPEED_M_S)]
 }
 
+/// One step of `law` sliding at `v` [m/s] for `h` [s] under [`LOAD_N`], the body too heavy
+/// to stick.
+fn slide(law: &mut Dahl, v: f64, h: f64) {
+    law.step(&ContactInput {
+        velocity_m_s: v,
+        normal_load_n: LOAD_N,
+        applied_force_n: 0.0,
+        mass_kg: 1e30,
+        dt_s: h,
+    });
+}
+
 #[test]
 fn alpha_one_state_follows_the_closed_form() {
     let mut law = Dahl::new(MU, SIGMA0, 1.0, 0.0);
@@ -34,13 +46,7 @@ fn alpha_one_state_follows_the_closed_form() {
         let n = 1000;
         let h = duration / n as f64;
         for _ in 0..n {
-            law.step(&ContactInput {
-                velocity_m_s: v,
-                normal_load_n: LOAD_N,
-                applied_force_n: 0.0,
-                mass_kg: 1e30,
-                dt_s: h,
-            });
+            slide(&mut law, v, h);
             x += v * h;
             worst = worst.max((SIGMA0 * law.state() - branch(x, x0, f0, d)).abs());
         }
@@ -127,13 +133,7 @@ fn other_exponents_match_rk4() {
                 let n = 37;
                 let h = duration / 5.0 / n as f64;
                 for _ in 0..n {
-                    law.step(&ContactInput {
-                        velocity_m_s: v,
-                        normal_load_n: LOAD_N,
-                        applied_force_n: 0.0,
-                        mass_kg: 1e30,
-                        dt_s: h,
-                    });
+                    slide(&mut law, v, h);
                 }
                 f_ref = rk4_branch(alpha, f_ref, v.signum(), v.abs() * duration / 5.0);
                 worst = worst.max((SIGMA0 * law.state() - f_ref).abs());

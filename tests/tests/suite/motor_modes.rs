@@ -51,6 +51,13 @@ fn crests(frames: &[SubstepFrame], h: Real) -> Vec<(Real, Real)> {
 }
 
 /// First time the crest sequence crosses `level` (linear interpolation between crests).
+/// The least and greatest drive force of `frames` [N].
+fn force_range(frames: &[SubstepFrame]) -> (Real, Real) {
+    frames.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), f| {
+        (lo.min(f.drive_force_n), hi.max(f.drive_force_n))
+    })
+}
+
 fn crossing_time(crests: &[(Real, Real)], level: Real, rising: bool) -> Real {
     for w in crests.windows(2) {
         let ((t0, a0), (t1, a1)) = (w[0], w[1]);
@@ -221,14 +228,7 @@ fn electrode_switch_rings_down_the_old_mode() {
         &mut frames,
     );
     let first_period = &frames.0[..32];
-    let max = first_period
-        .iter()
-        .map(|f| f.drive_force_n)
-        .fold(Real::NEG_INFINITY, Real::max);
-    let min = first_period
-        .iter()
-        .map(|f| f.drive_force_n)
-        .fold(Real::INFINITY, Real::min);
+    let (min, max) = force_range(first_period);
     assert!(
         max > 0.5 * AMPLITUDE_N,
         "old mode still pushes forward: {max}"
@@ -258,16 +258,7 @@ fn electrode_switch_rings_down_the_old_mode() {
     rig.cycle(&reverse_tone);
     let mut frames = Frames::default();
     rig.cycle_with(&reverse_tone, &mut frames); // t = 3 T_servo = 150 µs > τ ln 2 ≈ 69 µs
-    let max = frames
-        .0
-        .iter()
-        .map(|f| f.drive_force_n)
-        .fold(Real::NEG_INFINITY, Real::max);
-    let min = frames
-        .0
-        .iter()
-        .map(|f| f.drive_force_n)
-        .fold(Real::INFINITY, Real::min);
+    let (min, max) = force_range(&frames.0);
     assert!(
         max <= 1e-12 * AMPLITUDE_N && min < -0.5 * AMPLITUDE_N,
         "net push backward: [{min}, {max}]"

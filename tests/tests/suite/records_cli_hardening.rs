@@ -61,23 +61,33 @@ fn partials(dir: &Path, name: &str) -> Vec<PathBuf> {
 
 /// Waits until output `name`'s temporary exists and holds at least `bytes`.
 fn wait_for_partial(child: &mut Child, dir: &Path, name: &str, bytes: u64) -> PathBuf {
-    let start = Instant::now();
-    loop {
-        if let Some(p) = partials(dir, name).into_iter().next() {
-            let size = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
-            if size >= bytes {
-                return p;
-            }
-        }
-        if let Some(status) = child.try_wait().expect("try_wait") {
-            panic!("resodrive ended ({status}) before its {name} grew to {bytes} bytes");
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(180),
-            "{name}'s temporary did not reach {bytes} bytes in 3 minutes"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let mut found = None;
+    let what = format!("its {name}'s temporary grew to {bytes} bytes");
+    common::poll_until(child, Duration::from_secs(180), &what, || {
+        found = partials(dir, name)
+            .into_iter()
+            .next()
+            .filter(|p| std::fs::metadata(p).map_or(0, |m| m.len()) >= bytes);
+        found.is_some()
+    });
+    found.expect("polled until found")
+}
+
+/// A 120 s run in `dir` recording `long.mcap`, `long.csv` and `long.wav`, to be stopped.
+fn spawn_long_recorded_run(dir: &Path) -> Child {
+    spawn_run(
+        dir,
+        &[
+            "--duration-s",
+            "120",
+            "--mcap",
+            "long.mcap",
+            "--csv",
+            "long.csv",
+            "--wav",
+            "long.wav",
+        ],
+    )
 }
 
 /// Peak RSS [MB] of a `run --json` of `duration_s` (the `peak_rss_mb` field).
@@ -127,19 +137,7 @@ fn a_years_long_duration_runs_until_stopped_instead_of_aborting() {
 /// say where, exit 128 + the signal.
 fn stops_cleanly_on(signal: &str, code: i32) {
     let dir = scratch_dir(&format!("signal-{signal}"));
-    let mut child = spawn_run(
-        &dir,
-        &[
-            "--duration-s",
-            "120",
-            "--mcap",
-            "long.mcap",
-            "--csv",
-            "long.csv",
-            "--wav",
-            "long.wav",
-        ],
-    );
+    let mut child = spawn_long_recorded_run(&dir);
     wait_for_partial(&mut child, &dir, "long.csv", 200_000);
     send(&child, signal);
     let status = wait_for(&mut child, Duration::from_secs(60), signal);
@@ -190,19 +188,7 @@ fn sighup_closes_the_files_and_exits_129() {
 #[test]
 fn a_killed_run_leaves_files_that_recover_and_read() {
     let dir = scratch_dir("sigkill");
-    let mut child = spawn_run(
-        &dir,
-        &[
-            "--duration-s",
-            "120",
-            "--mcap",
-            "long.mcap",
-            "--csv",
-            "long.csv",
-            "--wav",
-            "long.wav",
-        ],
-    );
+    let mut child = spawn_long_recorded_run(&dir);
     // The MCAP is flushed every 10 000 cycles (0.5 s): wait for a few flushed chunks.
     let partial = wait_for_partial(&mut child, &dir, "long.mcap", 3_000_000);
     send(&child, "KILL");

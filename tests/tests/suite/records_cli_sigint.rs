@@ -41,26 +41,19 @@ fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
         .expect("start resodrive");
 
     // Wait until the servo loop is writing: the .partial exists and has grown by whole chunks.
-    let start = Instant::now();
     let mut first_size = None;
-    loop {
+    let what = "the MCAP's temporary grew past its first chunk";
+    common::poll_until(&mut child, Duration::from_secs(120), what, || {
         let size = partial_of(&dir)
             .and_then(|p| std::fs::metadata(p).ok())
             .map_or(0, |m| m.len());
         match first_size {
             None if size > 0 => first_size = Some(size),
-            Some(first) if size > first => break,
-            _ => {}
+            Some(first) => return size > first,
+            None => {}
         }
-        if let Some(status) = child.try_wait().expect("try_wait") {
-            panic!("resodrive ended ({status}) before it could be interrupted");
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "the MCAP's temporary did not grow within 2 minutes (size {size})"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
+        false
+    });
     assert!(
         !target.exists(),
         "the file is staged under .partial while running"

@@ -41,17 +41,9 @@ fn a_killed_sweep_resumes_with_the_missing_cases_only() {
         .stderr(Stdio::null())
         .spawn()
         .expect("start resodrive sweep run");
-    let start = Instant::now();
-    while complete_lines(&results) < 2 {
-        if let Some(status) = child.try_wait().expect("try_wait") {
-            panic!("the sweep ended ({status}) before it could be killed mid-way");
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "no rows after 120 s"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    common::poll_until(&mut child, Duration::from_secs(120), "two rows were written", || {
+        complete_lines(&results) >= 2
+    });
     child.kill().expect("SIGKILL");
     child.wait().expect("reap");
     let before = std::fs::read(&results).expect("results after the kill");

@@ -16,14 +16,7 @@ pub fn tiny() -> PathBuf {
 
 /// A fresh, empty scratch directory for test `name`.
 pub fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("sweep")
-        .join(format!("{}-{name}", std::process::id()));
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).expect("clear scratch dir");
-    }
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
+    common::scratch_dir("sweep", name)
 }
 
 /// Writes a sweep file `name` in `dir` on the PILine stage: `body` is everything after the
@@ -36,15 +29,7 @@ pub fn sweep_file(dir: &Path, name: &str, body: &str) -> PathBuf {
     path
 }
 
-/// `resodrive ARGS…` in `cwd`, standard input closed.
-pub fn resodrive_in(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(common::binary())
-        .args(args)
-        .current_dir(cwd)
-        .stdin(Stdio::null())
-        .output()
-        .expect("run resodrive")
-}
+pub use common::resodrive_in;
 
 /// Panics with the output unless the command exited `code`.
 pub fn expect_code(out: &Output, code: i32, what: &str) {

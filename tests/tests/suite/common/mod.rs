@@ -144,12 +144,63 @@ where
     I: IntoIterator<Item = S>,
     S: AsRef<std::ffi::OsStr>,
 {
+    resodrive_in(&workspace_root(), args)
+}
+
+/// Runs `resodrive COMMAND STAGE --set S…` (one `--set` for each of `sets`) from the
+/// workspace root.
+pub fn resodrive_with_sets(command: &str, stage: &Path, sets: &[&str]) -> Output {
+    let mut args: Vec<&std::ffi::OsStr> = vec![command.as_ref(), stage.as_os_str()];
+    for set in sets {
+        args.push("--set".as_ref());
+        args.push(set.as_ref());
+    }
+    resodrive(args)
+}
+
+/// Runs `resodrive ARGS…` in `cwd`, standard input closed.
+pub fn resodrive_in<I, S>(cwd: &Path, args: I) -> Output
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
     Command::new(binary())
         .args(args)
-        .current_dir(workspace_root())
+        .current_dir(cwd)
         .stdin(std::process::Stdio::null())
         .output()
         .expect("run resodrive")
+}
+
+/// Polls `done` every 5 ms until it holds while `child` runs; panics if `child` ends first
+/// or `limit` passes, naming `what` was awaited.
+pub fn poll_until(
+    child: &mut std::process::Child,
+    limit: std::time::Duration,
+    what: &str,
+    mut done: impl FnMut() -> bool,
+) {
+    let start = std::time::Instant::now();
+    while !done() {
+        if let Some(status) = child.try_wait().expect("try_wait") {
+            panic!("resodrive ended ({status}) before {what}");
+        }
+        assert!(start.elapsed() < limit, "not {what} within {limit:?}");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+}
+
+/// A fresh, empty scratch directory `<group>/<pid>-<name>` under Cargo's target tmp dir
+/// (emptied if an earlier run of this process id left it).
+pub fn scratch_dir(group: &str, name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(group)
+        .join(format!("{}-{name}", std::process::id()));
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).expect("clear scratch dir");
+    }
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
 }
 
 /// Standard output as text.

@@ -30,26 +30,11 @@ pub fn cycles_for(duration_s: f64) -> u64 {
     (duration_s * servo_rate_hz()).round() as u64
 }
 
+pub use common::resodrive_in;
+
 /// A fresh, empty scratch directory for test `name` (under Cargo's target tmp dir).
 pub fn scratch_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("records_cli")
-        .join(format!("{}-{name}", std::process::id()));
-    if dir.exists() {
-        std::fs::remove_dir_all(&dir).expect("clear scratch dir");
-    }
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
-}
-
-/// Runs `resodrive ARGS…` in `cwd`, standard input closed.
-pub fn resodrive_in(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(common::binary())
-        .args(args)
-        .current_dir(cwd)
-        .stdin(Stdio::null())
-        .output()
-        .expect("run resodrive")
+    common::scratch_dir("records_cli", name)
 }
 
 /// Panics with the command's output unless it exited 0.
