@@ -110,27 +110,16 @@ impl Axis {
     pub fn new(stage: &StageConfig, i: usize, trajectory: Trajectory, seed: u64) -> Self {
         let config = &stage.axes[i];
         let axis_seed = seed_for(seed, i as u64);
-        let mut motor = config.motor.clone();
-        motor.reset(axis_seed);
-        let mut friction = config.friction.clone();
-        friction.reset();
-        let mut guide = config.guide_friction.clone();
-        guide.reset();
-        let mut controller = config.controller.clone();
-        controller.reset();
-        let mut drive = config.drive.clone();
-        drive.reset();
         let load = static_load(stage, i);
         let scale_m = config.joint_scale_m();
         let start = trajectory.setpoint(0.0);
-        Axis {
+        let mut axis = Axis {
             name: config.name.clone(),
-            max_amplitude_n: motor.max_amplitude_n(),
-            motor,
-            drive,
-            friction,
-            guide,
-            controller,
+            motor: config.motor.clone(),
+            drive: config.drive.clone(),
+            friction: config.friction.clone(),
+            guide: config.guide_friction.clone(),
+            controller: config.controller.clone(),
             // The encoder's noise stream: the axis seed with a tag of its own, so it does
             // not repeat the motor's scatter.
             encoder: Encoder::new(&config.encoder, axis_seed ^ 0x5eed_e4c0_de00_0001),
@@ -145,7 +134,16 @@ impl Axis {
             scale_m,
             setpoint: None,
             servo_on: true,
-        }
+            max_amplitude_n: 0.0,
+        };
+        // Every plugin starts from its reset state, the motor's seeded.
+        axis.motor.reset(axis_seed);
+        axis.friction.reset();
+        axis.guide.reset();
+        axis.controller.reset();
+        axis.drive.reset();
+        axis.max_amplitude_n = axis.motor.max_amplitude_n();
+        axis
     }
 
     /// The seed this axis' motor was reset with ([`seed_for`] of the run's seed and the

@@ -67,11 +67,10 @@ impl StageSource {
     /// Reads `path` and parses it ([`StageSource::parse`]).
     pub fn read(path: &Path) -> Result<Self, InputError> {
         let file = path.display().to_string();
-        let bytes =
-            resodrive_core::input::read_limited(path, resodrive_core::input::MAX_INPUT_BYTES)
-                .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
-        let source = text_of(bytes, &file)?;
-        Self::parse(&source, &file)
+        let limit = resodrive_core::input::MAX_INPUT_BYTES;
+        let bytes = resodrive_core::input::read_limited(path, limit)
+            .map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
+        Self::parse(&text_of(bytes, &file)?, &file)
     }
 
     /// Parses a stage from text and resolves its references; `file` names it in messages
