@@ -49,6 +49,22 @@ macro_rules! coefficient_accessors {
 }
 pub(crate) use coefficient_accessors;
 
+/// The Stribeck level `g(|v|) = F_c + (F_s − F_c)·exp(−(|v|/v_s)^δ)` [N] (no viscous part)
+/// of a law whose `$law` holds `mu_static`, `mu_dynamic`, `stribeck_velocity_m_s` and
+/// `stribeck_exponent`, at speed `$speed` [m/s] and normal load `$load` [N]
+/// (`F_s = μs N`, `F_c = μd N`).
+macro_rules! stribeck_level {
+    ($law:expr, $speed:expr, $load:expr) => {{
+        let law = &$law;
+        let f_coulomb = law.mu_dynamic * $load;
+        let f_static = law.mu_static * $load;
+        f_coulomb
+            + (f_static - f_coulomb)
+                * stribeck_decay($speed, law.stribeck_velocity_m_s, law.stribeck_exponent)
+    }};
+}
+pub(crate) use stribeck_level;
+
 /// Below this argument [`exp_neg`] and [`exp_relax`] take `e^{−x}` and `e^{−x} − 1` from
 /// their Taylor polynomials instead of libm (docs/performance.md): 2⁻¹³ ≈ 1.2e-4, where the first term
 /// left out is below 2⁻⁵⁵ of the value (under a tenth of an ulp), so the result stays within

@@ -1,7 +1,7 @@
 //! The Generalized Maxwell-Slip model (Al-Bender, Lampaert, Swevers 2005).
 
 use crate::common::{
-    default_stribeck_exponent, coefficient_accessors, exp_relax_increments, limit, sgn, sliding_steady_state, stribeck_decay, validate_common,
+    default_stribeck_exponent, coefficient_accessors, exp_relax_increments, limit, sgn, sliding_steady_state, stribeck_decay, stribeck_level, validate_common,
     validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
@@ -116,12 +116,7 @@ impl Gms {
     /// The Stribeck level s(|v|) [N] at normal load `normal_load_n`.
     #[inline]
     pub fn level(&self, speed_m_s: Real, normal_load_n: Real) -> Real {
-        let p = &self.params;
-        let f_coulomb = p.mu_dynamic * normal_load_n;
-        let f_static = p.mu_static * normal_load_n;
-        f_coulomb
-            + (f_static - f_coulomb)
-                * stribeck_decay(speed_m_s, p.stribeck_velocity_m_s, p.stribeck_exponent)
+        stribeck_level!(self.params, speed_m_s, normal_load_n)
     }
 }
 

@@ -2,7 +2,7 @@
 
 use crate::common::{
     MEDIUM_ARGUMENT, SMALL_ARGUMENT, default_stribeck_exponent, coefficient_accessors, exp_relax_increments, limit, sgn, sliding_steady_state,
-    stribeck_decay, validate_common, validate_stribeck,
+    stribeck_decay, stribeck_level, validate_common, validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};
@@ -81,15 +81,7 @@ impl LuGre {
     /// The Stribeck level g(|v|) [N] at normal load `normal_load_n`.
     #[inline(always)]
     pub fn level(&self, speed_m_s: Real, normal_load_n: Real) -> Real {
-        let f_coulomb = self.mu_dynamic * normal_load_n;
-        let f_static = self.mu_static * normal_load_n;
-        f_coulomb
-            + (f_static - f_coulomb)
-                * stribeck_decay(
-                    speed_m_s,
-                    self.stribeck_velocity_m_s,
-                    self.stribeck_exponent,
-                )
+        stribeck_level!(self, speed_m_s, normal_load_n)
     }
 
     /// The constants of [`Self::slow_step`] for substep `h_s` [s]; where it does not apply

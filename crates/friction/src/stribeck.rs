@@ -1,7 +1,7 @@
 //! Stribeck friction with stiction and Karnopp-style exact stick.
 
 use crate::common::{
-    coefficient_accessors, default_stribeck_exponent, karnopp_step, sliding_steady_state, stribeck_decay, validate_common,
+    coefficient_accessors, default_stribeck_exponent, karnopp_step, sliding_steady_state, stribeck_decay, stribeck_level, validate_common,
     validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
@@ -67,15 +67,7 @@ impl Stribeck {
     /// The Stribeck level `g(|v|) = F_c + (F_s − F_c) exp(−(|v|/v_s)^δ)` [N] (no viscous part).
     #[inline(always)]
     pub fn level(&self, speed_m_s: Real, normal_load_n: Real) -> Real {
-        let f_coulomb = self.mu_dynamic * normal_load_n;
-        let f_static = self.mu_static * normal_load_n;
-        f_coulomb
-            + (f_static - f_coulomb)
-                * stribeck_decay(
-                    speed_m_s,
-                    self.stribeck_velocity_m_s,
-                    self.stribeck_exponent,
-                )
+        stribeck_level!(self, speed_m_s, normal_load_n)
     }
 }
 
