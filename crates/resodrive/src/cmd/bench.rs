@@ -173,19 +173,23 @@ fn case_result(name: String, stage: &StageConfig, steps_per_s: Real) -> CaseResu
     }
 }
 
-/// `dispatch_overhead` of single_axis/lugre/dsdf (module docs); prints the figures.
-fn dispatch(
-    single: &Path,
+/// How every measurement of a `bench` run goes: the commanded velocity [m/s], the
+/// repetitions, each one's budget, and where its lines are printed.
+#[derive(Clone, Copy)]
+struct Plan<'a> {
     velocity: Real,
     reps: u32,
     each: Budget,
-    say: &dyn Fn(String),
-) -> Result<Real, Error> {
-    let lugre = dispatch_case::<LuGre>(single, "lugre", velocity, reps, each, say)?;
+    say: &'a dyn Fn(String),
+}
+
+/// `dispatch_overhead` of single_axis/lugre/dsdf (module docs); prints the figures.
+fn dispatch(single: &Path, plan: Plan<'_>) -> Result<Real, Error> {
+    let lugre = dispatch_case::<LuGre>(single, "lugre", plan)?;
     // The same for Coulomb contacts (text output only): the cheapest loop, where a virtual
     // call weighs most.
-    if !matches!(each, Budget::Cycles(_)) {
-        dispatch_case::<Coulomb>(single, "coulomb", velocity, reps, each, say)?;
+    if !matches!(plan.each, Budget::Cycles(_)) {
+        dispatch_case::<Coulomb>(single, "coulomb", plan)?;
     }
     Ok(lugre)
 }
@@ -195,11 +199,9 @@ fn dispatch(
 fn dispatch_case<L: FrictionLaw + Clone + serde::de::DeserializeOwned>(
     single: &Path,
     law: &str,
-    velocity: Real,
-    reps: u32,
-    each: Budget,
-    say: &dyn Fn(String),
+    plan: Plan<'_>,
 ) -> Result<Real, Error> {
+    let (velocity, reps, each, say) = (plan.velocity, plan.reps, plan.each, plan.say);
     let stage = case_stage(single, law, "dsdf")?;
     let traj = case_trajectories(&stage, velocity).remove(0);
     let axis = &stage.axes[0];
@@ -249,14 +251,8 @@ fn dispatch_case<L: FrictionLaw + Clone + serde::de::DeserializeOwned>(
 }
 
 /// `parallel_speedup` (module docs); prints the figures.
-fn parallel(
-    single: &Path,
-    velocity: Real,
-    reps: u32,
-    each: Budget,
-    steps_per_s: Real,
-    say: &dyn Fn(String),
-) -> Result<Real, Error> {
+fn parallel(single: &Path, steps_per_s: Real, plan: Plan<'_>) -> Result<Real, Error> {
+    let (velocity, reps, each, say) = (plan.velocity, plan.reps, plan.each, plan.say);
     let threads = rayon::current_num_threads().max(1);
     let stage = case_stage(single, "coulomb", "dsdf")?;
     let traj = case_trajectories(&stage, velocity);
@@ -378,8 +374,14 @@ pub fn run(args: Args) -> Result<(), Error> {
         measure("xy_stage/lugre/dsdf".into(), stage, true);
     }
 
+    let plan = Plan {
+        velocity,
+        reps,
+        each,
+        say: &say,
+    };
     let dispatch_overhead = if wanted("dispatch") {
-        dispatch(&single, velocity, reps, each, &say)?
+        dispatch(&single, plan)?
     } else {
         0.0
     };
@@ -388,7 +390,7 @@ pub fn run(args: Args) -> Result<(), Error> {
             .iter()
             .find(|c| c.name == "single_axis/coulomb/dsdf")
             .map_or(1e5, |c| c.servo_steps_per_s);
-        parallel(&single, velocity, reps, each, steps_per_s, &say)?
+        parallel(&single, steps_per_s, plan)?
     } else {
         0.0
     };
