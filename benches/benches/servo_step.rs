@@ -8,10 +8,10 @@
 //! One iteration is one servo cycle: divide by 256 for ns per substep. Each friction law's
 //! own evaluation is in `friction.rs`, the waveform maths in `waveform.rs`.
 use criterion::{Criterion, criterion_group, criterion_main};
+use resodrive::bench::cases::{DRIVES, LAWS, case_stage, case_trajectories, ramp};
+use resodrive::bench::{MonoAxis, concrete};
 use resodrive::core::Real;
 use resodrive::friction::{Coulomb, FrictionLaw, LuGre};
-use resodrive::bench::{MonoAxis, concrete};
-use resodrive::bench::cases::{DRIVES, LAWS, case_stage, case_trajectories, ramp};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::stage::StageConfig;
 use std::hint::black_box;

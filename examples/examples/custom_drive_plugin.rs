@@ -16,7 +16,8 @@
 
 use resodrive::core::{Error, ParamError, Real};
 use resodrive::drive::{
-    DriveScheme, Electrode, ModeDirection, ServoClock, Tone, Waveform, sanitize_amplitude, sanitize_effort,
+    DriveScheme, Electrode, ModeDirection, ServoClock, Tone, Waveform, sanitize_amplitude,
+    sanitize_effort,
 };
 use resodrive::sim::experiment::{self, RunSpec};
 use resodrive::sim::stage::parse_stage;

@@ -3,7 +3,7 @@
 
 use resodrive_core::ServoClock;
 use resodrive_friction::FrictionLaw;
-use resodrive_motor::{CycleOutput, ResonantPlate};
+use resodrive_motor::{MotorModel, ResonantPlate};
 use resodrive_sim::engine::Axis;
 use resodrive_sim::stage::StageConfig;
 use resodrive_sim::trajectory::Trajectory;

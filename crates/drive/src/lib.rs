@@ -8,9 +8,8 @@ mod phase;
 
 pub use evaluator::{ToneOscillator, WaveformEvaluator};
 pub use phase::{
-    electrode_for, envelope_x_n, envelope_y_n, mode_forces_at, relative_phase_rad, sanitize_amplitude,
-    sanitize_effort,
-    tone_phase_rad, tone_sin_cos, tone_value_n, wrap_pi,
+    electrode_for, envelope_x_n, envelope_y_n, mode_forces_at, relative_phase_rad,
+    sanitize_amplitude, sanitize_effort, tone_phase_rad, tone_sin_cos, tone_value_n, wrap_pi,
 };
 pub use resodrive_core::{
     Electrode, MAX_TONES, ModeDirection, ServoClock, Tone, WaveShape, Waveform,

@@ -1,8 +1,8 @@
 //! The Generalized Maxwell-Slip model (Al-Bender, Lampaert, Swevers 2005).
 
 use crate::common::{
-    default_stribeck_exponent, coefficient_accessors, exp_relax_increments, limit, sgn, sliding_steady_state, stribeck_decay, stribeck_level, validate_common,
-    validate_stribeck,
+    coefficient_accessors, default_stribeck_exponent, exp_relax_increments, limit, sgn,
+    sliding_steady_state, stribeck_decay, stribeck_level, validate_common, validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};

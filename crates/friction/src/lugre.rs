@@ -1,8 +1,9 @@
 //! The LuGre bristle model (Canudas de Wit, Olsson, Åström, Lischinsky 1995).
 
 use crate::common::{
-    MEDIUM_ARGUMENT, SMALL_ARGUMENT, default_stribeck_exponent, coefficient_accessors, exp_relax_increments, limit, sgn, sliding_steady_state,
-    stribeck_decay, stribeck_level, validate_common, validate_stribeck,
+    MEDIUM_ARGUMENT, SMALL_ARGUMENT, coefficient_accessors, default_stribeck_exponent,
+    exp_relax_increments, limit, sliding_steady_state, stribeck_decay, stribeck_level,
+    validate_common, validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};
@@ -356,9 +357,12 @@ impl FrictionLaw for LuGre {
     }
 
     fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {
-        sliding_steady_state(velocity_m_s, normal_load_n, self.sigma2_n_s_per_m, |speed| {
-            self.level(speed, normal_load_n)
-        })
+        sliding_steady_state(
+            velocity_m_s,
+            normal_load_n,
+            self.sigma2_n_s_per_m,
+            |speed| self.level(speed, normal_load_n),
+        )
     }
 
     coefficient_accessors!();

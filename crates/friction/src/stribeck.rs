@@ -1,8 +1,8 @@
 //! Stribeck friction with stiction and Karnopp-style exact stick.
 
 use crate::common::{
-    coefficient_accessors, default_stribeck_exponent, karnopp_step, sliding_steady_state, stribeck_decay, stribeck_level, validate_common,
-    validate_stribeck,
+    coefficient_accessors, default_stribeck_exponent, karnopp_step, sliding_steady_state,
+    stribeck_decay, stribeck_level, validate_common, validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};
@@ -93,9 +93,12 @@ impl FrictionLaw for Stribeck {
     }
 
     fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {
-        sliding_steady_state(velocity_m_s, normal_load_n, self.sigma2_n_s_per_m, |speed| {
-            self.level(speed, normal_load_n)
-        })
+        sliding_steady_state(
+            velocity_m_s,
+            normal_load_n,
+            self.sigma2_n_s_per_m,
+            |speed| self.level(speed, normal_load_n),
+        )
     }
 
     coefficient_accessors!();

@@ -255,7 +255,8 @@ impl Engine {
         let axes = trajectories
             .into_iter()
             .enumerate()
-            .map(|(i, trajectory)| Axis::new(stage, i, trajectory, seed))            .collect::<Vec<_>>();
+            .map(|(i, trajectory)| Axis::new(stage, i, trajectory, seed))
+            .collect::<Vec<_>>();
         let frames = vec![AxisFrame::default(); axes.len()];
         let joints = axes
             .iter()

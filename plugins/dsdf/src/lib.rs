@@ -18,7 +18,8 @@
 
 use resodrive_core::{ParamError, Real};
 use resodrive_drive::{
-    DriveScheme, Electrode, electrode_for, ModeDirection, ServoClock, Tone, Waveform, sanitize_amplitude, sanitize_effort,
+    DriveScheme, ModeDirection, ServoClock, Tone, Waveform, electrode_for, sanitize_amplitude,
+    sanitize_effort,
 };
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -43,7 +44,7 @@ pub enum DepthFade {
     Smoothstep,
 }
 
-/// DSDF drive: electrode by sign(u) ([`Electrode::Forward`] for u ≥ 0); tone 0 oblique
+/// DSDF drive: electrode by sign(u) ([`Electrode::Forward`](resodrive_drive::Electrode::Forward) for u ≥ 0); tone 0 oblique
 /// ([`ModeDirection::OBLIQUE`]) at f1 with `a1 = |u|·a_max`; tone 1 tangential
 /// ([`ModeDirection::TANGENTIAL`]) at f2 with `a2 = depth(|u|)·a1`.
 ///
@@ -232,6 +233,7 @@ impl DriveScheme for Dsdf {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use resodrive_drive::Electrode;
 
     #[test]
     fn layout_and_amplitudes() {

@@ -11,14 +11,15 @@
 
 use resodrive_core::{ParamError, Real};
 use resodrive_drive::{
-    DriveScheme, Electrode, electrode_for, ModeDirection, ServoClock, Tone, Waveform, sanitize_amplitude, sanitize_effort,
+    DriveScheme, ModeDirection, ServoClock, Tone, Waveform, electrode_for, sanitize_amplitude,
+    sanitize_effort,
 };
 
 /// Called by the facade so the linker keeps this crate and its typetag registration.
 #[inline(never)]
 pub fn link() {}
 
-/// Single-source drive: electrode by sign(u) ([`Electrode::Forward`] for u ≥ 0) and one
+/// Single-source drive: electrode by sign(u) ([`Electrode::Forward`](resodrive_drive::Electrode::Forward) for u ≥ 0) and one
 /// oblique tone ([`ModeDirection::OBLIQUE`]) at f1 with amplitude `a1 = |u| · a_max`.
 ///
 /// The waveform always holds exactly one tone (amplitude 0 at u = 0), so a motor that
@@ -81,6 +82,7 @@ impl DriveScheme for SingleSource {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use resodrive_drive::Electrode;
 
     #[test]
     fn electrode_and_amplitude() {

@@ -66,7 +66,8 @@
 
 use resodrive_core::{ParamError, Real};
 use resodrive_drive::{
-    DriveScheme, Electrode, ModeDirection, ServoClock, Tone, Waveform, sanitize_amplitude, sanitize_effort,
+    DriveScheme, Electrode, ModeDirection, ServoClock, Tone, Waveform, sanitize_amplitude,
+    sanitize_effort,
 };
 use std::f64::consts::FRAC_PI_2;
 

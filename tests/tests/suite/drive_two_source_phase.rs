@@ -264,7 +264,11 @@ fn bad_keys_exit_2_naming_the_key() {
         assert!(message.contains(fragment), "{to}: {message}");
     }
     // Through --set, on the preset retyped to this drive.
-    let o = common::resodrive_with_sets("check", &preset, &["x.drive.type=two_source_phase", "x.drive.phase_span_rad=-1"]);
+    let o = common::resodrive_with_sets(
+        "check",
+        &preset,
+        &["x.drive.type=two_source_phase", "x.drive.phase_span_rad=-1"],
+    );
     let message = common::stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{message}");
     assert!(
@@ -273,7 +277,11 @@ fn bad_keys_exit_2_naming_the_key() {
     );
     // A motor that reads one electrode only refuses the drive, naming the drive table.
     let inertia = common::workspace_root().join("stages/inertia-linear.toml");
-    let o = common::resodrive_with_sets("check", &inertia, &["x.drive.type=two_source_phase", "x.drive.f1_hz=156000.0"]);
+    let o = common::resodrive_with_sets(
+        "check",
+        &inertia,
+        &["x.drive.type=two_source_phase", "x.drive.f1_hz=156000.0"],
+    );
     let message = common::stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{message}");
     assert!(

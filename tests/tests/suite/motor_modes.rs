@@ -53,9 +53,11 @@ fn crests(frames: &[SubstepFrame], h: Real) -> Vec<(Real, Real)> {
 /// First time the crest sequence crosses `level` (linear interpolation between crests).
 /// The least and greatest drive force of `frames` [N].
 fn force_range(frames: &[SubstepFrame]) -> (Real, Real) {
-    frames.iter().fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), f| {
-        (lo.min(f.drive_force_n), hi.max(f.drive_force_n))
-    })
+    frames
+        .iter()
+        .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), f| {
+            (lo.min(f.drive_force_n), hi.max(f.drive_force_n))
+        })
 }
 
 fn crossing_time(crests: &[(Real, Real)], level: Real, rising: bool) -> Real {

@@ -4,8 +4,8 @@
 use crate::perf_support;
 
 use perf_support::case_stage;
-use resodrive::sim::batch::{run_batch, run_members, with_threads};
 use resodrive::bench::cases::ramp;
+use resodrive::sim::batch::{run_batch, run_members, with_threads};
 use resodrive::sim::experiment::{self, RunOutcome, RunSpec};
 use std::sync::atomic::AtomicBool;
 

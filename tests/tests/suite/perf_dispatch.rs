@@ -9,12 +9,12 @@
 use crate::perf_support;
 
 use perf_support::case_stage;
+use resodrive::bench::cases::{DRIVES, LAWS, ramp};
+use resodrive::bench::{MonoAxis, concrete};
 use resodrive::core::ParamError;
 use resodrive::core::{AxisFrame, Real, SubstepFrame, TraceSink};
 use resodrive::friction::{ContactInput, ContactOutput, Coulomb, FrictionLaw, LuGre, Stribeck};
 use resodrive::motor::CycleOutput;
-use resodrive::bench::{MonoAxis, concrete};
-use resodrive::bench::cases::{DRIVES, LAWS, ramp};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::stage::{StageConfig, load_stage};
 use resodrive::sim::trajectory::Trajectory;

@@ -9,8 +9,8 @@ use crate::perf_support;
 
 use alloc_support::count;
 use perf_support::case_stage;
-use resodrive::core::{AxisFrame, Real, SubstepFrame, TraceSink};
 use resodrive::bench::cases::{DRIVES, LAWS, ramp};
+use resodrive::core::{AxisFrame, Real, SubstepFrame, TraceSink};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::trajectory::circle_smooth;
 

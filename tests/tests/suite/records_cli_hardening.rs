@@ -13,7 +13,7 @@ use records_cli_support::*;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 fn stage_arg() -> String {
     stage().to_str().expect("UTF-8 path").to_string()

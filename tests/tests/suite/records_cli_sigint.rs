@@ -8,7 +8,7 @@ use crate::records_cli_support;
 use records_cli_support::*;
 use std::io::Read;
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const DURATION_S: f64 = 60.0;
 

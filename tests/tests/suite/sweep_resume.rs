@@ -6,7 +6,7 @@
 use crate::common;
 use crate::sweep_support::*;
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const CASES: usize = 8;
 
@@ -41,9 +41,12 @@ fn a_killed_sweep_resumes_with_the_missing_cases_only() {
         .stderr(Stdio::null())
         .spawn()
         .expect("start resodrive sweep run");
-    common::poll_until(&mut child, Duration::from_secs(120), "two rows were written", || {
-        complete_lines(&results) >= 2
-    });
+    common::poll_until(
+        &mut child,
+        Duration::from_secs(120),
+        "two rows were written",
+        || complete_lines(&results) >= 2,
+    );
     child.kill().expect("SIGKILL");
     child.wait().expect("reap");
     let before = std::fs::read(&results).expect("results after the kill");

@@ -4,7 +4,7 @@
 
 use crate::common;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 /// The merged files that must be byte-identical however the sweep was split.
 pub const DETERMINISTIC: [&str; 3] = ["results.jsonl", "results.csv", "summary.md"];

@@ -16,13 +16,13 @@
 //! (same bits, `perf_dispatch` test). `parallel_speedup`: a batch of independent
 //! single-axis runs ([`run_batch`]) on a 1-thread pool over the same batch on all cores.
 
-use resodrive::core::{Error, Real};
-use resodrive::friction::{Coulomb, FrictionLaw, LuGre};
-use resodrive::bench::{MonoAxis, concrete};
-use resodrive::sim::batch::{run_batch, with_threads};
 use resodrive::bench::cases::{
     COMPENSATED_CASE, DRIVES, LAWS, case_stage, case_trajectories, compensated_case_stage,
 };
+use resodrive::bench::{MonoAxis, concrete};
+use resodrive::core::{Error, Real};
+use resodrive::friction::{Coulomb, FrictionLaw, LuGre};
+use resodrive::sim::batch::{run_batch, with_threads};
 use resodrive::sim::engine::Engine;
 use resodrive::sim::experiment::RunSpec;
 use resodrive::sim::stage::StageConfig;

@@ -144,7 +144,7 @@ where
     I: IntoIterator<Item = S>,
     S: AsRef<std::ffi::OsStr>,
 {
-    resodrive_in(&workspace_root(), args)
+    run_in(&workspace_root(), args)
 }
 
 /// Runs `resodrive COMMAND STAGE --set S…` (one `--set` for each of `sets`) from the
@@ -159,7 +159,11 @@ pub fn resodrive_with_sets(command: &str, stage: &Path, sets: &[&str]) -> Output
 }
 
 /// Runs `resodrive ARGS…` in `cwd`, standard input closed.
-pub fn resodrive_in<I, S>(cwd: &Path, args: I) -> Output
+pub fn resodrive_in(cwd: &Path, args: &[&str]) -> Output {
+    run_in(cwd, args)
+}
+
+fn run_in<I, S>(cwd: &Path, args: I) -> Output
 where
     I: IntoIterator<Item = S>,
     S: AsRef<std::ffi::OsStr>,

@@ -6,8 +6,8 @@
 use crate::common;
 use resodrive::record::mcap::MessageStream;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::path::PathBuf;
+use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
 
 /// The stage every CLI record test runs: `stages/piline-single-axis.toml`.
