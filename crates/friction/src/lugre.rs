@@ -356,16 +356,12 @@ impl FrictionLaw for LuGre {
         }
     }
 
-    fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {
-        sliding_steady_state(
-            velocity_m_s,
-            normal_load_n,
-            self.sigma2_n_s_per_m,
-            |speed| self.level(speed, normal_load_n),
-        )
-    }
-
     coefficient_accessors!();
+
+    fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {
+        let level = |speed| self.level(speed, normal_load_n);
+        sliding_steady_state(velocity_m_s, normal_load_n, self.sigma2_n_s_per_m, level)
+    }
 
     fn validate(&self) -> Result<(), ParamError> {
         validate_common(self.mu_static, self.mu_dynamic, self.sigma2_n_s_per_m)?;

@@ -93,12 +93,8 @@ impl FrictionLaw for Stribeck {
     }
 
     fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {
-        sliding_steady_state(
-            velocity_m_s,
-            normal_load_n,
-            self.sigma2_n_s_per_m,
-            |speed| self.level(speed, normal_load_n),
-        )
+        let level = |speed| self.level(speed, normal_load_n);
+        sliding_steady_state(velocity_m_s, normal_load_n, self.sigma2_n_s_per_m, level)
     }
 
     coefficient_accessors!();
