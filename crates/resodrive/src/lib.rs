@@ -12,6 +12,7 @@ pub use resodrive_core as core;
 pub use resodrive_drive as drive;
 pub use resodrive_motor as motor;
 pub use resodrive_record as record;
+pub use resodrive_reproduce as reproduce;
 pub use resodrive_sim as sim;
 pub use resodrive_stage as stage;
 

@@ -57,7 +57,7 @@ pub fn case_stage(file: &Path, law: &str, drive: &str) -> Result<StageConfig, Er
 pub const COMPENSATED_CASE: &str = "single_axis/lugre/dsdf+lugre_compensated";
 
 /// [`case_stage`] of `law` and `drive` with every axis' controller replaced by a
-/// `lugre_compensated` one around it ([`crate::reproduce::compare::controller_overrides`]).
+/// `lugre_compensated` one around it ([`crate::compare::controller_overrides`]).
 pub fn compensated_case_stage(file: &Path, law: &str, drive: &str) -> Result<StageConfig, Error> {
     let plain = load_stage(file, &[])?.config;
     let mut sets = Vec::new();
@@ -65,9 +65,9 @@ pub fn compensated_case_stage(file: &Path, law: &str, drive: &str) -> Result<Sta
         sets.extend(overrides(&axis.name, law, drive, plain.carried_mass_kg(i)));
     }
     let cased = load_stage(file, &sets)?;
-    sets.extend(crate::reproduce::compare::controller_overrides(
+    sets.extend(crate::compare::controller_overrides(
         &cased,
-        crate::reproduce::LUGRE_COMPENSATED,
+        crate::compare::LUGRE_COMPENSATED,
     )?);
     Ok(load_stage(file, &sets)?.config)
 }

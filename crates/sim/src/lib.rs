@@ -8,18 +8,20 @@
 //! - [`metrics`]: following error, velocity ripple, noise level, stick-slip frequency;
 //! - [`push`]: a drive's push against effort and its breakaway effort (`inspect`);
 //! - [`experiment`]: one run of a stage along a trajectory, summarized;
+//! - [`compare`]: the overrides that swap an axis' controller (`reproduce --compare`, the
+//!   compensated bench case);
 //! - [`batch`]: independent runs in parallel (rayon, deterministic), the monomorphized
 //!   single-axis runner of `resodrive bench`.
 #![warn(missing_docs)]
 
 pub mod batch;
 pub mod bench_cases;
+pub mod compare;
 pub mod encoder;
 pub mod engine;
 pub mod experiment;
 pub mod metrics;
 pub mod push;
-pub mod reproduce;
 pub mod stack;
 pub mod trajectory;
 

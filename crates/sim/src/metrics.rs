@@ -34,7 +34,7 @@ mod streaming;
 
 pub use spectrum::{
     AUDIBLE_BAND_HZ, NOISE_FLOOR_DB, VELOCITY_REFERENCE_M_S, a_weighted_velocity_level_db,
-    a_weighting_db, dominant_frequency_rad_s,
+    a_weighting_db, dominant_frequency_rad_s, fft,
 };
 pub use streaming::{
     StreamingReversalError, StreamingRipple, StreamingSlope, StreamingSpectrum, StreamingStickSlip,

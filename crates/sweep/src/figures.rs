@@ -1,28 +1,12 @@
-//! The merged sweep's figures, drawn with plotters into PNG and SVG with the font of the
-//! reproduction's figures (DejaVu Sans compiled in, `assets/fonts/`), so no system font is
-//! needed. A positive axis that spans more than a factor of 30 is drawn on a log scale.
+//! The merged sweep's figures, drawn into PNG and SVG with the scaffolding of every resodrive
+//! figure (`resodrive-plot`: DejaVu Sans compiled in, so no system font is needed). A positive
+//! axis that spans more than a factor of 30 is drawn on a log scale.
 
-use plotters::coord::Shift;
-use plotters::prelude::*;
-use plotters::style::FontStyle;
 use resodrive_core::Real;
+use resodrive_plot::plotters::coord::Shift;
+use resodrive_plot::plotters::prelude::*;
+use resodrive_plot::{DrawResult, chart_builder, legend, line_key, mesh};
 use std::path::Path;
-use std::sync::OnceLock;
-
-/// DejaVu Sans (Bitstream Vera licence, `assets/fonts/LICENSE`).
-static FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
-
-/// The family name the figures ask for.
-const FAMILY: &str = "sans-serif";
-
-fn register_font() -> Result<(), String> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
-        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
-            .map_err(|_| "the embedded font does not parse".to_string())
-    })
-    .clone()
-}
 
 /// The spread of a point: its lowest and highest value.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,8 +52,6 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(60, 60, 60),
 ];
 
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
-
 /// Whether values (all finite) span a positive range wide enough for a log axis.
 fn wants_log(values: &[Real]) -> bool {
     let lo = values.iter().copied().fold(Real::INFINITY, Real::min);
@@ -79,23 +61,10 @@ fn wants_log(values: &[Real]) -> bool {
 
 /// Draws `fig` into `dir/<name>.png` and `.svg`.
 pub fn draw(fig: &Figure, dir: &Path) -> Result<(), String> {
-    register_font()?;
     if fig.series.iter().all(|s| s.points.is_empty()) {
         return Err("no ok case has a value of this metric".into());
     }
-    let png = dir.join(format!("{}.png", fig.name));
-    let svg = dir.join(format!("{}.svg", fig.name));
-    let size = (1000, 640);
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        chart(&root, fig).map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())?;
-    }
-    let root = SVGBackend::new(&svg, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    chart(&root, fig).map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    resodrive_plot::figure!(dir, &format!("{}.png", fig.name), (1000, 640), chart, fig)
 }
 
 fn chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> DrawResult
@@ -138,11 +107,9 @@ where
         None => span(xs.iter().map(|&x| tx(x)).collect()),
     };
     let (y0, y1) = span(ys.iter().map(|&y| ty(y)).collect());
-    let mut chart = ChartBuilder::on(root)
-        .caption(&fig.title, (FAMILY, 20))
+    let mut chart = chart_builder(root, &fig.title)
         .margin(12)
         .x_label_area_size(45)
-        .y_label_area_size(80)
         .build_cartesian_2d(x0..x1, y0..y1)?;
     let categories = fig.categories.clone();
     let x_fmt = move |x: &Real| match &categories {
@@ -165,12 +132,8 @@ where
         }
     };
     let n_cat = fig.categories.as_ref().map_or(8, |c| c.len().max(1));
-    let mut mesh = chart.configure_mesh();
-    mesh.x_desc(fig.x_label.as_str())
-        .y_desc(fig.y_label.as_str())
-        .label_style((FAMILY, 14))
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt);
+    let mut mesh = mesh(&mut chart, fig.x_label.as_str(), fig.y_label.as_str());
+    mesh.x_label_formatter(&x_fmt).y_label_formatter(&y_fmt);
     if fig.categories.is_some() {
         mesh.x_labels(n_cat * 2 + 1).disable_x_mesh();
     }
@@ -199,15 +162,10 @@ where
         chart
             .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))?
             .label(s.label.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            .legend(line_key(c.stroke_width(2)));
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart).draw()?;
     Ok(())
 }
 

@@ -121,7 +121,7 @@ fn gain_zero_gives_the_plain_pid_bit_for_bit() {
     let core = controller_json(&compensated)["feedback"].clone();
     let plain = load(&[&format!(
         "x.controller={}",
-        resodrive::sim::reproduce::compare::inline_toml(&core)
+        resodrive::reproduce::compare::inline_toml(&core)
     )]);
     assert_eq!(controller_json(&plain)["type"], "pid");
     let (a, b) = (sine_run(&compensated), sine_run(&plain));

@@ -5,7 +5,7 @@
 use crate::common;
 
 use resodrive::core::Real;
-use resodrive::sim::reproduce::{self, ExperimentKind, Options, Reproduction, report};
+use resodrive::reproduce::{self, ExperimentKind, Options, Reproduction, report};
 use resodrive::sim::stage::load_stage;
 use serde_json::Value;
 use std::sync::OnceLock;
@@ -273,46 +273,39 @@ fn every_verdict_follows_from_the_numbers_of_the_run() {
     }
 }
 
+/// The `id` of every target in a results document.
+fn target_ids(results: &Value) -> Vec<&str> {
+    results["targets"]
+        .as_array()
+        .expect("targets")
+        .iter()
+        .filter_map(|t| t["id"].as_str())
+        .collect()
+}
+
 #[test]
 fn the_targets_cover_every_rule_the_run_can_decide() {
     let v = json(&short().1);
-    let ids: Vec<&str> = v["targets"]
-        .as_array()
-        .expect("targets")
-        .iter()
-        .filter_map(|t| t["id"].as_str())
-        .collect();
-    for vel in ["0.001", "0.025", "0.1", "1"] {
-        assert!(
-            ids.contains(&format!("dsdf_below_10nm_at_{vel}mm_s").as_str()),
-            "{ids:?}"
-        );
-    }
-    for vel in ["0.001", "0.025", "0.1"] {
-        assert!(
-            ids.contains(&format!("single_source_matches_paper_at_{vel}mm_s").as_str()),
-            "{ids:?}"
-        );
-    }
-    for vel in ["0.025", "0.1"] {
-        assert!(
-            ids.contains(&format!("single_source_10x_worse_at_{vel}mm_s").as_str()),
-            "{ids:?}"
-        );
-    }
-    for vel in ["0.2", "0.6"] {
-        assert!(
-            ids.contains(&format!("single_source_20db_louder_at_{vel}mm_s").as_str()),
-            "{ids:?}"
-        );
+    let ids = target_ids(&v);
+    let expected: [(&str, &[&str]); 4] = [
+        ("dsdf_below_10nm_at_", &["0.001", "0.025", "0.1", "1"]),
+        (
+            "single_source_matches_paper_at_",
+            &["0.001", "0.025", "0.1"],
+        ),
+        ("single_source_10x_worse_at_", &["0.025", "0.1"]),
+        ("single_source_20db_louder_at_", &["0.2", "0.6"]),
+    ];
+    for (prefix, velocities) in expected {
+        for vel in velocities {
+            assert!(
+                ids.contains(&format!("{prefix}{vel}mm_s").as_str()),
+                "{ids:?}"
+            );
+        }
     }
     let sine = json(&sines().1);
-    let sine_ids: Vec<&str> = sine["targets"]
-        .as_array()
-        .expect("targets")
-        .iter()
-        .filter_map(|t| t["id"].as_str())
-        .collect();
+    let sine_ids = target_ids(&sine);
     assert_eq!(
         sine_ids,
         [

@@ -6,7 +6,7 @@
 use crate::common;
 
 use resodrive::core::Real;
-use resodrive::sim::reproduce::{
+use resodrive::reproduce::{
     self, Configuration, ExperimentKind, Options, Reproduction, report,
 };
 use resodrive::sim::stage::load_stage;

@@ -4,6 +4,7 @@
 
 use super::common::{load, print_json};
 use resodrive::core::Error;
+use resodrive_plot::{Line, lines_svg};
 use serde_json::{Map, Value, json};
 
 /// Arguments of `resodrive inspect`.
@@ -38,7 +39,7 @@ pub fn run(args: Args) -> Result<(), Error> {
     let config = &stage.config;
     let mut axes = Map::new();
     let mut text = String::new();
-    let mut curves = Vec::new();
+    let mut lines = Vec::new();
     // The rigid stack at rest where every axis starts (position 0): its masses and loads.
     let rest = vec![resodrive::sim::stack::JointMotion::default(); config.axes.len()];
     let stack = resodrive::sim::stack::Stack::new(config, &rest);
@@ -118,16 +119,22 @@ pub fn run(args: Args) -> Result<(), Error> {
             text.push_str(&format!("    {}\n", cells.join("  ")));
         }
         fields.insert("push_curve".into(), json!(curve));
-        curves.push((
-            axis.name.clone(),
-            axis.drive.typetag_name().to_string(),
-            curve,
-        ));
+        lines.push(Line {
+            label: format!("{} ({})", axis.name, axis.drive.typetag_name()),
+            points: curve.iter().map(|p| (p.effort, p.push_n)).collect(),
+        });
         axes.insert(axis.name.clone(), Value::Object(fields));
     }
     if let Some(path) = &args.push_figure {
-        push_figure::draw(path, &config.name, &curves)
-            .map_err(|e| Error::Input(format!("--push-figure {}: {e}", path.display())))?;
+        lines_svg(
+            path,
+            &format!("{}: push against effort", config.name),
+            "effort u",
+            "mean motor force on the slider [N]",
+            -1.0..1.0,
+            &lines,
+        )
+        .map_err(|e| Error::Input(format!("--push-figure {}: {e}", path.display())))?;
     }
     if args.json {
         return print_json(&json!({
@@ -146,74 +153,4 @@ pub fn run(args: Args) -> Result<(), Error> {
     )?;
     super::common::write_stdout(&text)?;
     Ok(())
-}
-
-/// The push-against-effort figure (SVG).
-mod push_figure {
-    use plotters::prelude::*;
-    use plotters::style::FontStyle;
-    use resodrive::sim::push::PushPoint;
-    use std::path::Path;
-
-    /// DejaVu Sans (Bitstream Vera licence, `assets/fonts/LICENSE`), as the reproduction's
-    /// figures use it: no system font needed.
-    static FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
-
-    const COLORS: [RGBColor; 4] = [
-        RGBColor(30, 90, 200),
-        RGBColor(200, 60, 40),
-        RGBColor(40, 150, 70),
-        RGBColor(120, 60, 160),
-    ];
-
-    /// One line per axis (`name (drive)`), push [N] against effort.
-    pub fn draw(
-        path: &Path,
-        title: &str,
-        curves: &[(String, String, Vec<PushPoint>)],
-    ) -> Result<(), Box<dyn std::error::Error>> {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-            .map_err(|_| "the embedded font does not parse")?;
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for p in curves.iter().flat_map(|c| c.2.iter()) {
-            if p.push_n.is_finite() {
-                lo = lo.min(p.push_n);
-                hi = hi.max(p.push_n);
-            }
-        }
-        if !(lo < hi) {
-            (lo, hi) = (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0);
-        }
-        let pad = 0.05 * (hi - lo);
-        let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(format!("{title}: push against effort"), ("sans-serif", 20))
-            .margin(15)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d(-1.0..1.0, (lo - pad)..(hi + pad))?;
-        chart
-            .configure_mesh()
-            .x_desc("effort u")
-            .y_desc("mean motor force on the slider [N]")
-            .draw()?;
-        for (k, (name, drive, curve)) in curves.iter().enumerate() {
-            let color = COLORS[k % COLORS.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    curve.iter().map(|p| (p.effort, p.push_n)),
-                    color.stroke_width(2),
-                ))?
-                .label(format!("{name} ({drive})"))
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
-        root.present()?;
-        Ok(())
-    }
 }

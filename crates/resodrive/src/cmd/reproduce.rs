@@ -1,24 +1,14 @@
 //! `resodrive reproduce`: the paper's experiments, both drives, into a report directory.
 //!
-//! The experiments and the report text are library code (`resodrive::sim::reproduce`);
-//! this command parses the flags, shows progress, and writes the files: `report.md`,
-//! `results.json`, the PNG (and SVG) figures and the WAV files.
-//!
-//! The output directory belongs to the command: files it writes there are overwritten on
-//! every run. It is created if its parent exists (otherwise bad input, exit 2); a path that
-//! is a file is refused; a non-empty directory that holds no earlier reproduction
-//! (`results.json` or `report.md`) is refused unless `--force`, so a typo cannot scatter
-//! figures into an unrelated directory.
-
-mod figures;
+//! The experiments, the report, the figures and the sounds are library code
+//! (`resodrive-reproduce`, [`output::write`] writes the directory and says which one it
+//! accepts); this command parses the flags, shows progress and prints the summary.
 
 use super::common::{Progress, print_json};
 use resodrive::core::{Error, Real};
-use resodrive::record::{WAV_SAMPLE_RATE_HZ, auto_gain, resample_linear, write_wav_mono_16};
-use resodrive::sim::reproduce::{
-    self, Configuration, Drive, ExperimentKind, Options, Reproduction, report,
-};
+use resodrive::reproduce::{self, Configuration, ExperimentKind, Options, output};
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 use std::sync::atomic::AtomicBool;
 
 /// Arguments of `resodrive reproduce`.
@@ -62,47 +52,6 @@ pub struct Args {
 
 fn bad(msg: impl Into<String>) -> Error {
     Error::Input(msg.into())
-}
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
-    move |source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    }
-}
-
-/// Checks or creates the output directory (see the module docs).
-fn prepare_out(out: &Path, force: bool) -> Result<(), Error> {
-    if out.is_file() {
-        return Err(bad(format!(
-            "--out {}: is a file, not a directory",
-            out.display()
-        )));
-    }
-    if out.is_dir() {
-        let earlier = out.join("results.json").is_file() || out.join("report.md").is_file();
-        let empty = std::fs::read_dir(out).map_err(io(out))?.next().is_none();
-        if !empty && !earlier && !force {
-            return Err(bad(format!(
-                "--out {}: a non-empty directory without an earlier reproduction in it; \
-                 pass --force to write into it anyway",
-                out.display()
-            )));
-        }
-        return Ok(());
-    }
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !parent.is_dir() {
-        return Err(bad(format!(
-            "--out {}: its parent {} does not exist",
-            out.display(),
-            parent.display()
-        )));
-    }
-    std::fs::create_dir(out).map_err(io(out))
 }
 
 /// The command line as it would reproduce this output.
@@ -204,30 +153,26 @@ pub fn run(args: Args) -> Result<(), Error> {
         duration_scale: args.duration_scale,
         compare,
     };
-    let plan = reproduce::plan(&options)?;
-    prepare_out(&args.out, args.force)?;
-
-    let bar = Progress::new(plan.total_cycles(), "reproduce: servo cycles");
-    let stop = AtomicBool::new(false);
-    let mut outcome = reproduce::execute(&plan, &|done, _| bar.set(done), &stop);
-    bar.finish();
-
-    let sounds = write_sounds(&args.out, &mut outcome)?;
-    let figure_errors = figures::draw_all(&args.out, &outcome);
-    let stage_text = plan.stage.self_contained_source();
-    let inputs = report::ReportInputs {
-        stage_source: &stage_text,
-        invocation: &invocation(&args, &stage),
-        sounds,
-        figure_errors,
+    // The bar is made on the first report, which brings the plan's total.
+    let bar: OnceLock<Progress> = OnceLock::new();
+    let progress = |done, total| {
+        bar.get_or_init(|| Progress::new(total, "reproduce: servo cycles"))
+            .set(done)
     };
-    let text = report::markdown(&outcome.results, &inputs);
-    let report_path = args.out.join("report.md");
-    std::fs::write(&report_path, text).map_err(io(&report_path))?;
-    let json =
-        serde_json::to_string_pretty(&outcome.results).map_err(|e| Error::Run(e.to_string()))?;
-    let json_path = args.out.join("results.json");
-    std::fs::write(&json_path, format!("{json}\n")).map_err(io(&json_path))?;
+    let stop = AtomicBool::new(false);
+    let written = output::write(
+        &options,
+        &args.out,
+        args.force,
+        &invocation(&args, &stage),
+        &progress,
+        &stop,
+    );
+    if let Some(bar) = bar.get() {
+        bar.finish();
+    }
+    let outcome = written?;
+    let report_path = args.out.join(output::REPORT_FILE);
 
     if args.json {
         print_json(&outcome.results)?;
@@ -255,76 +200,4 @@ pub fn run(args: Args) -> Result<(), Error> {
         return Err(Error::Interrupted);
     }
     Ok(())
-}
-
-/// The velocity whose vibrator noise is written as sound [mm/s] (the issue: 0.2 mm/s).
-const SOUND_VELOCITY_MM_S: Real = 0.2;
-
-/// WAV file name of one drive's noise.
-fn wav_name(drive: &Drive) -> String {
-    format!(
-        "noise_{}mm_s_{}.wav",
-        reproduce::num(SOUND_VELOCITY_MM_S),
-        drive.as_str()
-    )
-}
-
-/// Writes the 0.2 mm/s vibrator noise of both drives as 48 kHz WAVs with one gain (the
-/// louder signal peaks at −1 dBFS), records the files and gain in the noise rows, and
-/// returns a line per file for the report.
-fn write_sounds(out: &Path, outcome: &mut Reproduction) -> Result<Vec<(String, String)>, Error> {
-    let Some(plot) = outcome
-        .plots
-        .noise
-        .iter()
-        .find(|p| p.velocity_mm_s == SOUND_VELOCITY_MM_S)
-    else {
-        return Ok(Vec::new());
-    };
-    let peak = plot
-        .drives
-        .iter()
-        .flat_map(|(_, s, _)| s.iter())
-        .fold(0.0, |m: Real, v| m.max(v.abs()));
-    let gain = auto_gain(peak);
-    let mut lines = Vec::new();
-    let mut resampled = Vec::new();
-    for (drive, signal, _) in &plot.drives {
-        resample_linear(
-            signal,
-            plot.sample_rate_hz,
-            Real::from(WAV_SAMPLE_RATE_HZ),
-            &mut resampled,
-        );
-        let name = wav_name(drive);
-        let path = out.join(&name);
-        let comment = format!(
-            "resodrive reproduce: vibrator tip velocity, {} drive at {} mm/s; gain {gain:e} full scale per m/s \
-             (the same for both drives); servo rate {} Hz linearly resampled to {WAV_SAMPLE_RATE_HZ} Hz",
-            drive.as_str(),
-            reproduce::num(SOUND_VELOCITY_MM_S),
-            plot.sample_rate_hz
-        );
-        let file = std::fs::File::create(&path).map_err(io(&path))?;
-        write_wav_mono_16(file, &resampled, WAV_SAMPLE_RATE_HZ, gain, &comment)
-            .map_err(|e| Error::Run(format!("{}: {e}", path.display())))?;
-        let own_peak = signal.iter().fold(0.0, |m: Real, v| m.max(v.abs()));
-        lines.push((
-            name.clone(),
-            format!(
-                "{} vibrator noise at {} mm/s, {:.2} s, gain {gain:.4e} full scale per m/s (both files), peak {:.1} dBFS",
-                drive.label(),
-                reproduce::num(SOUND_VELOCITY_MM_S),
-                resampled.len() as Real / Real::from(WAV_SAMPLE_RATE_HZ),
-                if own_peak > 0.0 { 20.0 * (own_peak * gain).log10() } else { -120.0 }
-            ),
-        ));
-        for row in outcome.results.noise.iter_mut().filter(|r| {
-            r.axis == plot.axis && r.velocity_mm_s == SOUND_VELOCITY_MM_S && r.drive == *drive
-        }) {
-            row.wav_file = Some(name.clone());
-            row.wav_gain_full_scale_per_m_s = Some(gain);
-        }
-    }
-    Ok(lines)
 }

@@ -217,8 +217,11 @@ fn bins_in(half: usize, bin_hz: Real, low_hz: Real, high_hz: Real) -> std::ops::
     }
 }
 
-/// In-place iterative radix-2 FFT, X_k = Σ x_n e^{−2πikn/N}; N must be a power of two.
-pub(super) fn fft(re: &mut [Real], im: &mut [Real]) {
+/// In-place iterative radix-2 FFT, X_k = Σ x_n e^{−2πikn/N}, of the complex signal
+/// `re + i·im` (any unit; the transform is in the same unit); N, the length of both slices,
+/// must be a power of two. The one FFT of the workspace (the metrics and the reproduction's
+/// figure spectra).
+pub fn fft(re: &mut [Real], im: &mut [Real]) {
     let n = re.len();
     assert!(
         n.is_power_of_two() && im.len() == n,

@@ -1,8 +1,9 @@
 //! `resodrive reproduce`: the paper's experiments (Sec. IV, MODEL.md §7) run in simulation,
 //! both drives on one stage, and the results set against the paper's measurements.
 //!
-//! Library code only (no printing, no files): the command line in the `resodrive` binary
-//! draws the figures, writes the WAV files and the report this module composes.
+//! Library code, no printing: the `resodrive reproduce` command parses its flags and calls
+//! [`output::write`], which plans, runs, and writes the report directory (`report.md`,
+//! `results.json`, the figures of [`figures`] and the WAV files).
 //!
 //! How a reproduction goes:
 //!
@@ -16,7 +17,7 @@
 //!    drive's override and, for `DRIVE+CONTROLLER`, its controller's table ([`compare`]).
 //! 2. [`execute`] runs the plan's independent runs in parallel (rayon; the results keep the
 //!    plan's order, so the outcome does not depend on scheduling), each one
-//!    [`crate::experiment::run`], and reduces each run to its figures of merit and the
+//!    [`resodrive_sim::experiment::run`], and reduces each run to its figures of merit and the
 //!    decimated series the figures need.
 //! 3. The [`Results`] document (`results.json`, `--json`) holds one row per experiment and
 //!    drive, the verdict of every target of the issue ([`targets`]) computed from those
@@ -26,10 +27,12 @@
 //!
 //! Nothing here knows which drive is "supposed" to win: a verdict is the rule applied to
 //! the numbers the run produced.
+#![warn(missing_docs)]
 
 mod analysis;
-pub mod compare;
 mod experiments;
+pub mod figures;
+pub mod output;
 pub mod report;
 mod sinks;
 pub mod steady;
@@ -43,10 +46,10 @@ pub use experiments::{
 };
 pub use steady::{StartUp, Steady};
 
-use crate::experiment::{self, RunSpec};
-use crate::stage::{InputError, LoadedStage, StageConfig, parse_stage, text_of};
-use crate::trajectory::Trajectory;
 use resodrive_core::{Error, Real, SubstepFrame};
+use resodrive_sim::experiment::{self, RunSpec};
+use resodrive_sim::stage::{InputError, LoadedStage, StageConfig, parse_stage, text_of};
+use resodrive_sim::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -123,7 +126,11 @@ pub const SINGLE_SOURCE: &str = "single_source";
 pub const DSDF: &str = "dsdf";
 
 /// The controller type that wraps the stage's PID core with a LuGre friction observer.
-pub const LUGRE_COMPENSATED: &str = "lugre_compensated";
+pub use resodrive_sim::compare::LUGRE_COMPENSATED;
+
+/// How a `DRIVE+CONTROLLER` configuration changes the stage's controller (in
+/// `resodrive-sim`, which the compensated bench case shares).
+pub use resodrive_sim::compare;
 
 /// The back-compatible name of a configuration (the rows' `drive` field).
 pub type Drive = Configuration;
@@ -388,7 +395,7 @@ struct JobOutput {
     /// Decimated series for figures.
     trace: Trace,
     /// Reversal error over the trajectory's direction changes (sines).
-    reversal: Option<(crate::metrics::ErrorStats, usize)>,
+    reversal: Option<(resodrive_sim::metrics::ErrorStats, usize)>,
     /// Vibrator tip velocity after the settle time [m/s] (kept for noise runs).
     signal_m_s: Vec<Real>,
     /// Friction force variation P99 − P1 of the cycle means after settling [N].

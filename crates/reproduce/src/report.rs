@@ -451,6 +451,46 @@ fn by_configuration<'a, R>(
         .collect()
 }
 
+/// One line of a comparison table: `| axis, value |`, then each configuration's cell (`—`
+/// where it has no result).
+fn table_line<R>(
+    axis: &str,
+    value: Real,
+    rows: &[Option<&R>],
+    cell: impl Fn(&R) -> String,
+) -> String {
+    let mut line = format!("| {axis}, {} |", num(value));
+    for r in rows {
+        match r {
+            Some(r) => {
+                let _ = write!(line, " {} |", cell(r));
+            }
+            None => line.push_str(" — |"),
+        }
+    }
+    line
+}
+
+/// The finding of a configuration's `value` against DSDF's, both in `unit`, smaller being
+/// better: the paper's claim (`paper`) is not borne out where the other configuration is as
+/// small or smaller, borne out (`won` says how) where DSDF is smaller.
+fn against_dsdf(
+    what: &str,
+    label: &str,
+    value: Real,
+    dsdf: Real,
+    unit: &str,
+    paper: &str,
+    won: &str,
+) -> String {
+    let claim = if value <= dsdf {
+        format!("**not borne out** (the paper: {paper})")
+    } else {
+        format!("borne out ({won})")
+    };
+    format!("{what}: {label} {value:.1} {unit} against DSDF {dsdf:.1} {unit}: {claim}.")
+}
+
 fn comparison_section(md: &mut String, results: &Results) {
     let configs = &results.meta.compare;
     let _ = writeln!(
@@ -496,16 +536,9 @@ fn comparison_section(md: &mut String, results: &Results) {
             header("axis, mm/s")
         );
         for ((axis, v), rows) in &cv {
-            let mut line = format!("| {axis}, {} |", num(*v));
-            for r in rows {
-                match r {
-                    Some(r) => {
-                        let _ =
-                            write!(line, " {:.1} ({:.1}) |", r.max_abs_error_nm, r.rms_error_nm);
-                    }
-                    None => line.push_str(" — |"),
-                }
-            }
+            let line = table_line(axis, *v, rows, |r| {
+                format!("{:.1} ({:.1})", r.max_abs_error_nm, r.rms_error_nm)
+            });
             let _ = writeln!(md, "{line}");
             let present: Vec<_> = rows.iter().flatten().collect();
             if let Some(best) = present
@@ -525,17 +558,14 @@ fn comparison_section(md: &mut String, results: &Results) {
                     continue;
                 }
                 if let Some(d) = d {
-                    let claim = if r.max_abs_error_nm <= d.max_abs_error_nm {
-                        "**not borne out** (the paper: DSDF beats the conventional methods)"
-                    } else {
-                        "borne out (DSDF smaller)"
-                    };
-                    findings.push(format!(
-                        "{} mm/s: {} {:.1} nm against DSDF {:.1} nm: {claim}.",
-                        num(*v),
-                        r.drive.label(),
+                    findings.push(against_dsdf(
+                        &format!("{} mm/s", num(*v)),
+                        &r.drive.label(),
                         r.max_abs_error_nm,
-                        d.max_abs_error_nm
+                        d.max_abs_error_nm,
+                        "nm",
+                        "DSDF beats the conventional methods",
+                        "DSDF smaller",
                     ));
                 }
                 if r.drive.controller.is_some() {
@@ -583,38 +613,26 @@ fn comparison_section(md: &mut String, results: &Results) {
             header("axis, amplitude mm")
         );
         for ((axis, a), rows) in &sines {
-            let mut line = format!("| {axis}, {} |", num(*a));
-            for r in rows {
-                match r {
-                    Some(r) if r.reversals > 0 => {
-                        let _ = write!(
-                            line,
-                            " {:.1} ({:.1}) |",
-                            r.reversal_error_nm, r.max_abs_error_nm
-                        );
-                    }
-                    Some(r) => {
-                        let _ = write!(line, " no reversal ({:.1}) |", r.max_abs_error_nm);
-                    }
-                    None => line.push_str(" — |"),
+            let line = table_line(axis, *a, rows, |r| {
+                if r.reversals > 0 {
+                    format!("{:.1} ({:.1})", r.reversal_error_nm, r.max_abs_error_nm)
+                } else {
+                    format!("no reversal ({:.1})", r.max_abs_error_nm)
                 }
-            }
+            });
             let _ = writeln!(md, "{line}");
             // A sine without a counted reversal has no reversal error to compare.
             let present: Vec<_> = rows.iter().flatten().filter(|r| r.reversals > 0).collect();
             if let Some(d) = present.iter().find(|r| r.drive == dsdf) {
                 for r in present.iter().filter(|r| !r.drive.is_dsdf()) {
-                    findings.push(format!(
-                        "sine {} mm: reversal error {} {:.1} nm against DSDF {:.1} nm: {}.",
-                        num(*a),
-                        r.drive.label(),
+                    findings.push(against_dsdf(
+                        &format!("sine {} mm: reversal error", num(*a)),
+                        &r.drive.label(),
                         r.reversal_error_nm,
                         d.reversal_error_nm,
-                        if r.reversal_error_nm <= d.reversal_error_nm {
-                            "**not borne out** (the paper: DSDF reverses with the smaller error)"
-                        } else {
-                            "borne out (DSDF smaller)"
-                        }
+                        "nm",
+                        "DSDF reverses with the smaller error",
+                        "DSDF smaller",
                     ));
                 }
             }
@@ -636,35 +654,21 @@ fn comparison_section(md: &mut String, results: &Results) {
             header("axis, mm/s")
         );
         for ((axis, v), rows) in &noise {
-            let mut line = format!("| {axis}, {} |", num(*v));
-            for r in rows {
-                match r {
-                    Some(r) => {
-                        let _ = write!(
-                            line,
-                            " {:.1} ({}) |",
-                            r.noise_level_db,
-                            opt(r.stick_slip_rad_s, 0)
-                        );
-                    }
-                    None => line.push_str(" — |"),
-                }
-            }
+            let line = table_line(axis, *v, rows, |r| {
+                format!("{:.1} ({})", r.noise_level_db, opt(r.stick_slip_rad_s, 0))
+            });
             let _ = writeln!(md, "{line}");
             let present: Vec<_> = rows.iter().flatten().collect();
             if let Some(d) = present.iter().find(|r| r.drive == dsdf) {
                 for r in present.iter().filter(|r| !r.drive.is_dsdf()) {
-                    findings.push(format!(
-                        "noise {} mm/s: {} {:.1} dB against DSDF {:.1} dB: {}.",
-                        num(*v),
-                        r.drive.label(),
+                    findings.push(against_dsdf(
+                        &format!("noise {} mm/s", num(*v)),
+                        &r.drive.label(),
                         r.noise_level_db,
                         d.noise_level_db,
-                        if r.noise_level_db <= d.noise_level_db {
-                            "**not borne out** (the paper: the conventional drives stay noisy, DSDF is quiet)"
-                        } else {
-                            "borne out (DSDF quieter)"
-                        }
+                        "dB",
+                        "the conventional drives stay noisy, DSDF is quiet",
+                        "DSDF quieter",
                     ));
                 }
             }

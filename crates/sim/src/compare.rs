@@ -14,7 +14,8 @@ use crate::stage::{InputError, LoadedStage, StageConfig};
 use resodrive_core::{Error, Real};
 use serde_json::Value;
 
-use super::LUGRE_COMPENSATED;
+/// The controller type that wraps the stage's PID core with a LuGre friction observer.
+pub const LUGRE_COMPENSATED: &str = "lugre_compensated";
 
 /// Observer bristle stiffness when the plant's law is not LuGre [N/m]: 1e7, the stage
 /// example of DESIGN.md and the reproduction's LuGre sensitivity point (a stiff alumina

@@ -118,6 +118,42 @@ fn numbers(pairs: &[(&str, Real)]) -> Numbers {
     pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect()
 }
 
+/// A predicted target that single-source's error is at least `factor` × DSDF's:
+/// `quantity` is its name in the rule and its key in the numbers (`single_source_KEY`,
+/// `dsdf_KEY` [nm], and their `ratio`).
+fn single_source_times_dsdf(
+    axis: &str,
+    id: String,
+    paper: String,
+    quantity: (&str, &str),
+    single_nm: Real,
+    dsdf_nm: Real,
+    factor: Real,
+) -> Target {
+    let (name, key) = quantity;
+    let mut n = numbers(&[
+        (&format!("single_source_{key}"), single_nm),
+        (&format!("dsdf_{key}"), dsdf_nm),
+    ]);
+    let r = ratio(single_nm, dsdf_nm);
+    if let Some(r) = r {
+        n.insert("ratio".into(), r);
+    }
+    target(
+        axis,
+        Role::Predicted,
+        id,
+        paper,
+        format!("single-source {name} ≥ {factor} × DSDF {name}"),
+        format!(
+            "{single_nm:.1} nm against {dsdf_nm:.1} nm ({})",
+            r.map_or("DSDF error 0".into(), |r| format!("×{r:.2}"))
+        ),
+        at_least_times(single_nm, dsdf_nm, factor),
+        n,
+    )
+}
+
 #[allow(clippy::too_many_arguments)]
 fn target(
     axis: &str,
@@ -302,31 +338,17 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
     }
     for v in [0.025, 0.1] {
         if let (Some(s), Some(d)) = (cv(v, Drive::single_source()), cv(v, Drive::dsdf())) {
-            let mut n = numbers(&[
-                ("single_source_max_abs_error_nm", s.max_abs_error_nm),
-                ("dsdf_max_abs_error_nm", d.max_abs_error_nm),
-            ]);
-            let r = ratio(s.max_abs_error_nm, d.max_abs_error_nm);
-            if let Some(r) = r {
-                n.insert("ratio".into(), r);
-            }
-            out.push(target(
+            out.push(single_source_times_dsdf(
                 axis,
-                Role::Predicted,
                 format!("single_source_10x_worse_at_{}mm_s", num(v)),
                 format!(
                     "single-source one to two orders of magnitude worse than DSDF at {} mm/s",
                     num(v)
                 ),
-                "single-source max error ≥ 10 × DSDF max error".into(),
-                format!(
-                    "{:.1} nm against {:.1} nm ({})",
-                    s.max_abs_error_nm,
-                    d.max_abs_error_nm,
-                    r.map_or("DSDF error 0".into(), |r| format!("×{r:.2}"))
-                ),
-                at_least_times(s.max_abs_error_nm, d.max_abs_error_nm, 10.0),
-                n,
+                ("max error", "max_abs_error_nm"),
+                s.max_abs_error_nm,
+                d.max_abs_error_nm,
+                10.0,
             ));
         }
     }
@@ -348,31 +370,17 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
             && s.reversals > 0
             && d.reversals > 0
         {
-            let mut n = numbers(&[
-                ("single_source_reversal_error_nm", s.reversal_error_nm),
-                ("dsdf_reversal_error_nm", d.reversal_error_nm),
-            ]);
-            let r = ratio(s.reversal_error_nm, d.reversal_error_nm);
-            if let Some(r) = r {
-                n.insert("ratio".into(), r);
-            }
-            out.push(target(
+            out.push(single_source_times_dsdf(
                 axis,
-                Role::Predicted,
                 format!("sine_reversal_5x_smaller_with_dsdf_at_{}mm", num(a)),
                 format!(
                     "{} mm sine: single-source discontinuous at each reversal, DSDF continuous",
                     num(a)
                 ),
-                "single-source reversal error ≥ 5 × DSDF reversal error".into(),
-                format!(
-                    "{:.1} nm against {:.1} nm ({})",
-                    s.reversal_error_nm,
-                    d.reversal_error_nm,
-                    r.map_or("DSDF error 0".into(), |r| format!("×{r:.2}"))
-                ),
-                at_least_times(s.reversal_error_nm, d.reversal_error_nm, 5.0),
-                n,
+                ("reversal error", "reversal_error_nm"),
+                s.reversal_error_nm,
+                d.reversal_error_nm,
+                5.0,
             ));
         }
     }
@@ -512,7 +520,7 @@ pub fn miss_note(id: &str) -> Option<MissNote> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reproduce::experiments::{CV_VELOCITIES_MM_S, SINES};
+    use crate::experiments::{CV_VELOCITIES_MM_S, SINES};
 
     /// Every target id the rules make, on the first axis and on a stacked one (the
     /// sensitivity target is decided once, without an axis suffix), has its note.

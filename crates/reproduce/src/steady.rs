@@ -14,8 +14,8 @@
 //! stick-slip the settle point is `max(t_min, T_MIN_S)`. It is clamped so that at least
 //! [`MIN_MEASURED_FRACTION`] of the run is measured.
 
-use crate::metrics;
 use resodrive_core::Real;
+use resodrive_sim::metrics;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 

@@ -8,9 +8,9 @@ use super::{
     Meta, MotorFigure, NoisePlot, NoiseRow, Options, Plan, Plots, Reproduction, Results, RunInfo,
     SensitivityRow, SinePlot, SineRow, VelocityPlot, num, stage_fingerprint_without_drive,
 };
-use crate::stage::{LoadedStage, StageConfig, parse_stage};
-use crate::trajectory::Trajectory;
 use resodrive_core::{Error, Real};
+use resodrive_sim::stage::{LoadedStage, StageConfig, parse_stage};
+use resodrive_sim::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::f64::consts::{FRAC_PI_2, TAU};
@@ -611,43 +611,62 @@ impl<'a> Builder<'a> {
         let base = &self.base.config;
         let axis = &base.axes[axis_index];
         let name = &axis.name;
-        let point = |parameter: &str, label: String, overrides: Vec<String>, seed: u64| SensPoint {
-            parameter: parameter.to_string(),
-            label,
-            overrides,
-            seed,
-            jobs: Vec::new(),
-        };
+        fn point(parameter: &str, label: String, overrides: Vec<String>, seed: u64) -> SensPoint {
+            SensPoint {
+                parameter: parameter.to_string(),
+                label,
+                overrides,
+                seed,
+                jobs: Vec::new(),
+            }
+        }
+        // One parameter's spread: its levels in order, each the overrides `set(level)`, or
+        // none where `is_stage(level)` (the stage's own value: that point runs the stage as
+        // given).
+        fn spread<T: Copy>(
+            out: &mut Vec<SensPoint>,
+            parameter: &str,
+            levels: &[T],
+            is_stage: impl Fn(T) -> bool,
+            set: impl Fn(T) -> Vec<String>,
+            label: impl Fn(T) -> String,
+            seed: u64,
+        ) {
+            for &level in levels {
+                let overrides = if is_stage(level) { vec![] } else { set(level) };
+                out.push(point(parameter, label(level), overrides, seed));
+            }
+        }
+        // The quick run's levels or the full run's.
+        fn pick<'a, T>(quick: bool, quick_levels: &'a [T], full: &'a [T]) -> &'a [T] {
+            if quick { quick_levels } else { full }
+        }
         let mut out = vec![point("baseline", "stage".into(), vec![], seed)];
 
         // μs of the drive contact: 0.25–0.35 (MODEL.md §2: alumina on alumina).
         let mu_s = axis.friction.mu_static();
         let mu_d = axis.friction.mu_dynamic();
-        let mus: &[Real] = if quick {
-            &[0.25, 0.35]
-        } else {
-            &[0.25, 0.3, 0.35]
-        };
-        for &m in mus {
-            let overrides = if (m - mu_s).abs() < 1e-12 {
-                vec![]
-            } else {
-                vec![format!("{name}.friction.mu_static={m}")]
-            };
-            out.push(point("mu_static", format!("μs {m}"), overrides, seed));
-        }
+        spread(
+            &mut out,
+            "mu_static",
+            pick(quick, &[0.25, 0.35], &[0.25, 0.3, 0.35]),
+            |m| (m - mu_s).abs() < 1e-12,
+            |m| vec![format!("{name}.friction.mu_static={m}")],
+            |m| format!("μs {m}"),
+            seed,
+        );
 
         // Moving mass ×0.5, ×2 (the carriage; the stage's payload, if any, stays).
         let mass = axis.carriage_mass_kg;
-        let factors: &[Real] = if quick { &[0.5, 2.0] } else { &[0.5, 1.0, 2.0] };
-        for &f in factors {
-            let overrides = if f == 1.0 {
-                vec![]
-            } else {
-                vec![format!("{name}.carriage_mass_kg={}", mass * f)]
-            };
-            out.push(point("moving_mass", format!("mass ×{f}"), overrides, seed));
-        }
+        spread(
+            &mut out,
+            "moving_mass",
+            pick(quick, &[0.5, 2.0], &[0.5, 1.0, 2.0]),
+            |f| f == 1.0,
+            |f| vec![format!("{name}.carriage_mass_kg={}", mass * f)],
+            |f| format!("mass ×{f}"),
+            seed,
+        );
 
         // Friction law, same μs and μd (and σ2 if the stage has one).
         let friction_json = serde_json::to_value(&axis.friction).unwrap_or_default();
@@ -664,54 +683,45 @@ impl<'a> Builder<'a> {
         // σ1 = 2√(σ0 m): the bristle on the moving mass critically damped (ζ = 1), so the
         // presliding mode (√(σ0/m)/2π ≈ 0.9 kHz at 0.3 kg) does not ring.
         let sigma1 = 2.0 * (LUGRE_SIGMA0_N_PER_M * moving_mass).sqrt();
-        let laws: &[&str] = if quick {
-            &["stribeck", "lugre"]
-        } else {
-            &["coulomb", "stribeck", "lugre"]
+        let law_table = |law: &str| match law {
+            "coulomb" => format!(
+                "{{ type = \"coulomb\", mu_static = {mu_s}, mu_dynamic = {mu_d}, sigma2_n_s_per_m = {sigma2} }}"
+            ),
+            "stribeck" => format!(
+                "{{ type = \"stribeck\", mu_static = {mu_s}, mu_dynamic = {mu_d}, \
+                 stribeck_velocity_m_s = {STRIBECK_VELOCITY_M_S}, sigma2_n_s_per_m = {sigma2} }}"
+            ),
+            _ => format!(
+                "{{ type = \"lugre\", mu_static = {mu_s}, mu_dynamic = {mu_d}, \
+                 sigma0_n_per_m = {LUGRE_SIGMA0_N_PER_M:e}, sigma1_n_s_per_m = {sigma1:.1}, \
+                 stribeck_velocity_m_s = {STRIBECK_VELOCITY_M_S}, sigma2_n_s_per_m = {sigma2} }}"
+            ),
         };
-        for &law in laws {
-            let overrides = if law == base_law {
-                vec![]
-            } else {
-                let table = match law {
-                    "coulomb" => format!(
-                        "{{ type = \"coulomb\", mu_static = {mu_s}, mu_dynamic = {mu_d}, sigma2_n_s_per_m = {sigma2} }}"
-                    ),
-                    "stribeck" => format!(
-                        "{{ type = \"stribeck\", mu_static = {mu_s}, mu_dynamic = {mu_d}, \
-                         stribeck_velocity_m_s = {STRIBECK_VELOCITY_M_S}, sigma2_n_s_per_m = {sigma2} }}"
-                    ),
-                    _ => format!(
-                        "{{ type = \"lugre\", mu_static = {mu_s}, mu_dynamic = {mu_d}, \
-                         sigma0_n_per_m = {LUGRE_SIGMA0_N_PER_M:e}, sigma1_n_s_per_m = {sigma1:.1}, \
-                         stribeck_velocity_m_s = {STRIBECK_VELOCITY_M_S}, sigma2_n_s_per_m = {sigma2} }}"
-                    ),
-                };
-                vec![format!("{name}.friction={table}")]
-            };
-            out.push(point("friction_law", law.to_string(), overrides, seed));
-        }
+        spread(
+            &mut out,
+            "friction_law",
+            pick(
+                quick,
+                &["stribeck", "lugre"],
+                &["coulomb", "stribeck", "lugre"],
+            ),
+            |law| law == base_law,
+            |law| vec![format!("{name}.friction={}", law_table(law))],
+            |law| law.to_string(),
+            seed,
+        );
 
         // Friction scatter along the travel (the motor's seeded `scatter`): 0, 1 %, 3 %.
         if let Some(base_scatter) = motor_json.get("scatter").and_then(|v| v.as_f64()) {
-            let levels: &[Real] = if quick {
-                &[0.0, 0.03]
-            } else {
-                &[0.0, 0.01, 0.03]
-            };
-            for &level in levels {
-                let overrides = if (level - base_scatter).abs() < 1e-12 {
-                    vec![]
-                } else {
-                    vec![format!("{name}.motor.scatter={level}")]
-                };
-                out.push(point(
-                    "scatter",
-                    format!("scatter {} %", num(level * 100.0)),
-                    overrides,
-                    seed,
-                ));
-            }
+            spread(
+                &mut out,
+                "scatter",
+                pick(quick, &[0.0, 0.03], &[0.0, 0.01, 0.03]),
+                |level| (level - base_scatter).abs() < 1e-12,
+                |level| vec![format!("{name}.motor.scatter={level}")],
+                |level| format!("scatter {} %", num(level * 100.0)),
+                seed,
+            );
         }
 
         // Mode Q of both excited modes.
@@ -731,46 +741,39 @@ impl<'a> Builder<'a> {
                 if !quick {
                     out.push(point("mode_q", "Q 0 (stage)".into(), vec![], seed));
                 }
-                for &v in if quick {
-                    &DEFAULT_Q_SPREAD[..1]
-                } else {
-                    &DEFAULT_Q_SPREAD[..]
-                } {
-                    out.push(point("mode_q", format!("Q {v}"), set(v, v), seed));
-                }
+                spread(
+                    &mut out,
+                    "mode_q",
+                    pick(quick, &DEFAULT_Q_SPREAD[..1], &DEFAULT_Q_SPREAD),
+                    |_| false,
+                    |v| set(v, v),
+                    |v| format!("Q {v}"),
+                    seed,
+                );
             } else {
-                let factors: &[Real] = if quick { &[0.0, 2.0] } else { &[0.0, 1.0, 2.0] };
-                for &f in factors {
-                    let overrides = if f == 1.0 {
-                        vec![]
-                    } else {
-                        set(q_o * f, q_t * f)
-                    };
-                    out.push(point("mode_q", format!("Q ×{f}"), overrides, seed));
-                }
+                spread(
+                    &mut out,
+                    "mode_q",
+                    pick(quick, &[0.0, 2.0], &[0.0, 1.0, 2.0]),
+                    |f| f == 1.0,
+                    |f| set(q_o * f, q_t * f),
+                    |f| format!("Q ×{f}"),
+                    seed,
+                );
             }
         }
 
         // Encoder resolution 0.1, 1, 10 nm (the paper's PIOne: 1 nm, Sec. IV).
         let resolution = axis.encoder.resolution_m;
-        let resolutions: &[Real] = if quick {
-            &[1e-10, 1e-8]
-        } else {
-            &[1e-10, 1e-9, 1e-8]
-        };
-        for &r in resolutions {
-            let overrides = if (r - resolution).abs() < 1e-15 {
-                vec![]
-            } else {
-                vec![format!("{name}.encoder.resolution_m={r:e}")]
-            };
-            out.push(point(
-                "encoder",
-                format!("encoder {} nm", num(r * 1e9)),
-                overrides,
-                seed,
-            ));
-        }
+        spread(
+            &mut out,
+            "encoder",
+            pick(quick, &[1e-10, 1e-8], &[1e-10, 1e-9, 1e-8]),
+            |r| (r - resolution).abs() < 1e-15,
+            |r| vec![format!("{name}.encoder.resolution_m={r:e}")],
+            |r| format!("encoder {} nm", num(r * 1e9)),
+            seed,
+        );
 
         // Seed (friction scatter, encoder noise, whatever the stage seeds).
         let seeds: Vec<u64> = if quick {

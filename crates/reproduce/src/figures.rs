@@ -2,33 +2,18 @@
 //! SVG. Text uses DejaVu Sans compiled into the binary (`assets/fonts/`), so no system font
 //! is needed.
 
-use plotters::coord::Shift;
-use plotters::prelude::*;
-use plotters::style::FontStyle;
-use resodrive::core::Real;
-use resodrive::sim::reproduce::{
+use crate::{
     Drive, DriveTrace, ForcePlot, NoisePlot, Reproduction, Results, SinePlot, VelocityPlot, num,
     report::SENSITIVITY_FIGURE,
 };
+use resodrive_core::Real;
+use resodrive_plot::plotters::coord::Shift;
+use resodrive_plot::plotters::prelude::*;
+use resodrive_plot::{
+    DrawResult, FAMILY, box_key, chart_builder, figure, legend, line_key, mesh, register_font,
+    vertical,
+};
 use std::path::Path;
-use std::sync::OnceLock;
-
-/// DejaVu Sans (Bitstream Vera licence, `assets/fonts/LICENSE`).
-static FONT: &[u8] = include_bytes!("../../../../../assets/fonts/DejaVuSans.ttf");
-
-/// The family name the figures ask for.
-const FAMILY: &str = "sans-serif";
-
-fn register_font() -> Result<(), String> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
-    DONE.get_or_init(|| {
-        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
-            .map_err(|_| "the embedded font does not parse".to_string())
-    })
-    .clone()
-}
-
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
 const SINGLE: RGBColor = RGBColor(200, 60, 40);
 const DSDF: RGBColor = RGBColor(30, 90, 200);
@@ -56,36 +41,6 @@ fn color(d: &Drive) -> RGBColor {
         });
         OTHERS[h % OTHERS.len()]
     }
-}
-
-/// Draws one figure into `<dir>/<name>.png` and `.svg`.
-fn render(
-    dir: &Path,
-    png_name: &str,
-    size: (u32, u32),
-    draw_png: &dyn Fn(&DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
-    draw_svg: &dyn Fn(&DrawingArea<SVGBackend<'_>, Shift>) -> DrawResult,
-) -> Result<(), String> {
-    let png = dir.join(png_name);
-    let svg = png.with_extension("svg");
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        draw_png(&root).map_err(|e| format!("{png_name}: {e}"))?;
-        root.present().map_err(|e| format!("{png_name}: {e}"))?;
-    }
-    let root = SVGBackend::new(&svg, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    draw_svg(&root).map_err(|e| format!("{png_name} (svg): {e}"))?;
-    root.present()
-        .map_err(|e| format!("{png_name} (svg): {e}"))?;
-    Ok(())
-}
-
-macro_rules! figure {
-    ($dir:expr, $name:expr, $size:expr, $f:ident, $($arg:expr),*) => {
-        render($dir, $name, $size, &|root| $f(root, $($arg),*), &|root| $f(root, $($arg),*))
-    };
 }
 
 /// Draws every figure; returns the ones that failed, with why (the report lists them).
@@ -155,7 +110,7 @@ fn range(values: impl Iterator<Item = Real>) -> (Real, Real) {
 }
 
 /// Bucket width of a trace [ms].
-fn bucket_ms(t: &resodrive::sim::reproduce::Trace) -> Real {
+fn bucket_ms(t: &crate::Trace) -> Real {
     match (t.t_s.first(), t.t_s.get(1)) {
         (Some(a), Some(b)) => (b - a) * 1e3,
         _ => 0.0,
@@ -181,18 +136,8 @@ where
             .collect::<Vec<_>>()
     };
     let (lo, hi) = range(drives.iter().flat_map(in_window));
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, (FAMILY, 20))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(80)
-        .build_cartesian_2d(t0..t1, lo..hi)?;
-    chart
-        .configure_mesh()
-        .x_desc("time [s]")
-        .y_desc("command − encoder [nm]")
-        .label_style((FAMILY, 14))
-        .draw()?;
+    let mut chart = chart_builder(area, title).build_cartesian_2d(t0..t1, lo..hi)?;
+    mesh(&mut chart, "time [s]", "command − encoder [nm]").draw()?;
     for d in drives {
         let c = color(&d.drive);
         let tr = &d.trace;
@@ -223,20 +168,12 @@ where
                 d.drive.label(),
                 bucket_ms(tr)
             ))
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], c.filled()));
+            .legend(box_key(c));
     }
     for &m in marks.iter().filter(|&&m| m >= t0 && m <= t1) {
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(m, lo), (m, hi)],
-            BLACK.mix(0.5),
-        )))?;
+        chart.draw_series(std::iter::once(vertical(m, lo, hi, BLACK.mix(0.5))))?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart).draw()?;
     Ok(())
 }
 
@@ -272,34 +209,20 @@ where
             .chain(series.iter().flat_map(|s| s.1.iter()))
             .map(|p| p.1),
     );
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, (FAMILY, 20))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(80)
-        .build_cartesian_2d(t0..t1, lo..hi)?;
-    chart
-        .configure_mesh()
-        .x_desc("time [s]")
-        .y_desc(format!("position [{}]", unit.0))
-        .label_style((FAMILY, 14))
-        .draw()?;
+    let mut chart = chart_builder(area, title).build_cartesian_2d(t0..t1, lo..hi)?;
+    mesh(&mut chart, "time [s]", format!("position [{}]", unit.0)).draw()?;
     chart
         .draw_series(LineSeries::new(command, COMMAND.stroke_width(3)))?
         .label("command")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], COMMAND.stroke_width(3)));
+        .legend(line_key(COMMAND.stroke_width(3)));
     for (d, pts) in series {
         let c = color(&d);
         chart
             .draw_series(LineSeries::new(pts, c.stroke_width(1)))?
             .label(d.label())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+            .legend(line_key(c));
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
+    legend(&mut chart)
         .position(SeriesLabelPosition::UpperLeft)
         .draw()?;
     Ok(())
@@ -394,24 +317,15 @@ where
             .iter()
             .flat_map(|(_, _, s)| s.level_db.iter().copied()),
     );
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            format!(
-                "vibrator tip velocity spectrum at {} mm/s (amplitude, dB re 1 nm/s)",
-                num(p.velocity_mm_s)
-            ),
-            (FAMILY, 20),
-        )
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(80)
-        .build_cartesian_2d((5.0..f_hi.max(10.0)).log_scale(), lo..hi)?;
-    chart
-        .configure_mesh()
-        .x_desc("frequency [Hz]")
-        .y_desc("amplitude [dB re 1 nm/s]")
-        .label_style((FAMILY, 14))
-        .draw()?;
+    let mut chart = chart_builder(
+        root,
+        &format!(
+            "vibrator tip velocity spectrum at {} mm/s (amplitude, dB re 1 nm/s)",
+            num(p.velocity_mm_s)
+        ),
+    )
+    .build_cartesian_2d((5.0..f_hi.max(10.0)).log_scale(), lo..hi)?;
+    mesh(&mut chart, "frequency [Hz]", "amplitude [dB re 1 nm/s]").draw()?;
     for (d, _, s) in &p.drives {
         let c = color(d);
         chart
@@ -423,19 +337,14 @@ where
                 c,
             ))?
             .label(d.label())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+            .legend(line_key(c));
     }
     let mut mark = |f_hz: Real, what: String, c: RGBColor| -> DrawResult {
         if f_hz > 5.0 && f_hz < f_hi {
             chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(f_hz, lo), (f_hz, hi)],
-                    c.stroke_width(2),
-                )))?
+                .draw_series(std::iter::once(vertical(f_hz, lo, hi, c.stroke_width(2))))?
                 .label(what)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
+                .legend(line_key(c.stroke_width(2)));
         }
         Ok(())
     };
@@ -453,17 +362,12 @@ where
             RGBColor(150, 0, 150),
         )?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    legend(&mut chart).draw()?;
     Ok(())
 }
 
 /// Reads one quantity of a substep frame.
-type Field = fn(&resodrive::core::SubstepFrame) -> Real;
+type Field = fn(&resodrive_core::SubstepFrame) -> Real;
 
 fn draw_force<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, p: &ForcePlot) -> DrawResult
 where
@@ -505,32 +409,23 @@ where
             .flat_map(|(_, _, g)| p.frames.iter().map(g))
             .chain(pulses.iter().flatten().map(|(_, y)| *y)),
     );
-    let mut chart = ChartBuilder::on(&top)
-        .caption(
-            format!(
-                "{} at {} mm/s ({} speed): forces over two servo cycles",
-                p.drive.label(),
-                num(p.velocity_mm_s),
-                p.speed
-            ),
-            (FAMILY, 20),
-        )
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(80)
-        .build_cartesian_2d(t0..t1, lo..hi)?;
-    chart
-        .configure_mesh()
-        .x_desc("time in the window [µs]")
-        .y_desc("force [N]")
-        .label_style((FAMILY, 14))
-        .draw()?;
+    let mut chart = chart_builder(
+        &top,
+        &format!(
+            "{} at {} mm/s ({} speed): forces over two servo cycles",
+            p.drive.label(),
+            num(p.velocity_mm_s),
+            p.speed
+        ),
+    )
+    .build_cartesian_2d(t0..t1, lo..hi)?;
+    mesh(&mut chart, "time in the window [µs]", "force [N]").draw()?;
     if let Some(pulses) = &pulses {
         let c = RGBColor(240, 170, 150);
         chart
             .draw_series(LineSeries::new(pulses.iter().copied(), c))?
             .label("carrier pulses E·max(0, sin 2πf1t) under the averaged push [N]")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+            .legend(line_key(c));
     }
     for (name, c, g) in series {
         chart
@@ -539,40 +434,25 @@ where
                 c,
             ))?
             .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+            .legend(line_key(c));
     }
     let boundary = p.servo_period_s * 1e6;
-    chart.draw_series(std::iter::once(PathElement::new(
-        vec![(boundary, lo), (boundary, hi)],
-        BLACK.mix(0.5),
-    )))?;
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    chart.draw_series(std::iter::once(vertical(boundary, lo, hi, BLACK.mix(0.5))))?;
+    legend(&mut chart).draw()?;
     let (alo, ahi) = range(p.frames.iter().map(|f| f.acceleration_m_s2));
-    let mut chart = ChartBuilder::on(&bottom)
-        .caption("slider acceleration", (FAMILY, 20))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(80)
-        .build_cartesian_2d(t0..t1, alo..ahi)?;
-    chart
-        .configure_mesh()
-        .x_desc("time in the window [µs]")
-        .y_desc("acceleration [m/s²]")
-        .label_style((FAMILY, 14))
-        .draw()?;
+    let mut chart =
+        chart_builder(&bottom, "slider acceleration").build_cartesian_2d(t0..t1, alo..ahi)?;
+    mesh(&mut chart, "time in the window [µs]", "acceleration [m/s²]").draw()?;
     chart.draw_series(LineSeries::new(
         t.iter()
             .copied()
             .zip(p.frames.iter().map(|f| f.acceleration_m_s2)),
         color(&p.drive),
     ))?;
-    chart.draw_series(std::iter::once(PathElement::new(
-        vec![(boundary, alo), (boundary, ahi)],
+    chart.draw_series(std::iter::once(vertical(
+        boundary,
+        alo,
+        ahi,
         BLACK.mix(0.5),
     )))?;
     Ok(())
@@ -594,22 +474,16 @@ where
     velocities.dedup();
     const CAP: Real = 1e4;
     const FLOOR: Real = 0.1;
-    let value = |row: &resodrive::sim::reproduce::SensitivityRow| {
-        row.advantage.unwrap_or(CAP).clamp(FLOOR, CAP)
-    };
+    let value = |row: &crate::SensitivityRow| row.advantage.unwrap_or(CAP).clamp(FLOOR, CAP);
     // Headroom of a decade and a half above the tallest bar keeps the legend off the bars.
     let top = r.sensitivity.iter().map(value).fold(20.0, Real::max) * 30.0;
     let bottom = r.sensitivity.iter().map(value).fold(1.0, Real::min) / 2.0;
     let n = labels.len() as Real;
-    let mut chart = ChartBuilder::on(root)
-        .caption(
-            "DSDF advantage: single-source max error / DSDF max error (target ≥ 10)",
-            (FAMILY, 20),
-        )
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.0..n, (bottom..top).log_scale())?;
+    let mut chart = chart_builder(
+        root,
+        "DSDF advantage: single-source max error / DSDF max error (target ≥ 10)",
+    )
+    .build_cartesian_2d(0.0..n, (bottom..top).log_scale())?;
     let names = labels.clone();
     chart
         .configure_mesh()
@@ -654,7 +528,7 @@ where
         chart
             .draw_series(bars)?
             .label(format!("{} mm/s", num(v)))
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], c.filled()));
+            .legend(box_key(c));
     }
     // A thin rule between parameters (μs, mass, friction law, ...) groups their points.
     let groups: Vec<Real> = (1..labels.len())
@@ -664,7 +538,7 @@ where
     chart.draw_series(
         groups
             .into_iter()
-            .map(|x| PathElement::new(vec![(x, bottom), (x, top)], BLACK.mix(0.25))),
+            .map(|x| vertical(x, bottom, top, BLACK.mix(0.25))),
     )?;
     chart
         .draw_series(std::iter::once(PathElement::new(
@@ -672,13 +546,9 @@ where
             BLACK.stroke_width(2),
         )))?
         .label("10× target")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
+        .legend(line_key(BLACK.stroke_width(2)));
+    legend(&mut chart)
         .position(SeriesLabelPosition::UpperRight)
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
         .draw()?;
     Ok(())
 }

@@ -3,10 +3,10 @@
 
 use super::sinks::ReproSink;
 use super::{ForcedAmplitude, Job, JobOutput, TRACE_POINTS, Trace, steady};
-use crate::experiment::{AxisSummary, RunOutcome, STICK_THRESHOLD_M_S};
-use crate::metrics;
-use crate::trajectory::Trajectory;
 use resodrive_core::Real;
+use resodrive_sim::experiment::{AxisSummary, RunOutcome, STICK_THRESHOLD_M_S};
+use resodrive_sim::metrics;
+use resodrive_sim::trajectory::Trajectory;
 use serde::Serialize;
 use std::f64::consts::TAU;
 
@@ -220,7 +220,7 @@ pub fn amplitude_spectrum_db(signal: &[Real], sample_rate_hz: Real) -> Spectrum 
         window_sum += w;
         *slot = (x - mean) * w;
     }
-    fft(&mut re, &mut im);
+    metrics::fft(&mut re, &mut im);
     let bin_hz = sample_rate_hz / len as Real;
     let (low, high) = (5.0_f64.max(bin_hz), 0.5 * sample_rate_hz);
     let mut out = Spectrum::default();
@@ -253,45 +253,6 @@ pub fn amplitude_spectrum_db(signal: &[Real], sample_rate_hz: Real) -> Spectrum 
         }
     }
     out
-}
-
-/// In-place iterative radix-2 FFT (length a power of two).
-fn fft(re: &mut [Real], im: &mut [Real]) {
-    let n = re.len();
-    let mut j = 0;
-    for i in 1..n {
-        let mut bit = n >> 1;
-        while j & bit != 0 {
-            j ^= bit;
-            bit >>= 1;
-        }
-        j |= bit;
-        if i < j {
-            re.swap(i, j);
-            im.swap(i, j);
-        }
-    }
-    let mut len = 2;
-    while len <= n {
-        let angle = -TAU / len as Real;
-        let (w_re, w_im) = (angle.cos(), angle.sin());
-        for start in (0..n).step_by(len) {
-            let (mut c_re, mut c_im) = (1.0, 0.0);
-            for k in 0..len / 2 {
-                let (a, b) = (start + k, start + k + len / 2);
-                let t_re = re[b] * c_re - im[b] * c_im;
-                let t_im = re[b] * c_im + im[b] * c_re;
-                re[b] = re[a] - t_re;
-                im[b] = im[a] - t_im;
-                re[a] += t_re;
-                im[a] += t_im;
-                let next = c_re * w_re - c_im * w_im;
-                c_im = c_re * w_im + c_im * w_re;
-                c_re = next;
-            }
-        }
-        len <<= 1;
-    }
 }
 
 #[cfg(test)]
