@@ -6,9 +6,7 @@
 use crate::common;
 
 use resodrive::core::Real;
-use resodrive::reproduce::{
-    self, Configuration, ExperimentKind, Options, Reproduction, report,
-};
+use resodrive::reproduce::{self, Configuration, ExperimentKind, Options, Reproduction, report};
 use resodrive::sim::stage::load_stage;
 use serde_json::Value;
 use std::sync::OnceLock;
