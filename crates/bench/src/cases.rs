@@ -65,9 +65,9 @@ pub const COMPENSATED_CASE: &str = "single_axis/lugre/dsdf+lugre_compensated";
 
 /// [`case_stage`] of `law` and `drive` with every axis' controller replaced by a
 /// `lugre_compensated` one around it
-/// ([`resodrive_sim::reproduce::compare::controller_overrides`]).
+/// ([`resodrive_sim::compare::controller_overrides`]).
 pub fn compensated_case_stage(file: &Path, law: &str, drive: &str) -> Result<StageConfig, Error> {
-    use resodrive_sim::reproduce::{LUGRE_COMPENSATED, compare::controller_overrides};
+    use resodrive_sim::compare::{LUGRE_COMPENSATED, controller_overrides};
     let source = StageSource::read(file)?;
     let mut sets = case_overrides(&source, law, drive)?;
     let cased = source.load(&sets)?;
