@@ -7,16 +7,16 @@
 //! N: with the single-source drive, F_cmd = u·`max_force_n`), and the coil's current
 //! follows it with the electrical time constant τ = L/R. The slider integrates with the
 //! shared [`Slider::step`] (guide friction, hard stops); the drive contact carries no load.
+//! It declares one channel of its own, `coil_force_n`, which records (MCAP, CSV) carry under
+//! that name; it has no noise signal.
 //!
 //! ```text
 //! cargo run -p resodrive-examples --release --example custom_motor_family
 //! ```
 
-use resodrive::core::{AxisState, Error, ParamError, Real, ServoClock, Waveform};
+use resodrive::core::{Channel, Error, ParamError, Real, ServoClock, Signals};
 use resodrive::friction::FrictionLaw;
-use resodrive::motor::{
-    Contacts, CycleInput, CycleOutput, Figure, MotorModel, Slider, SubstepProbe,
-};
+use resodrive::motor::{Contacts, Cycle, CycleOutput, Figure, MotorModel, Slider};
 use resodrive::sim::experiment::{self, RunSpec};
 use resodrive::sim::stage::load_stage;
 use serde::{Deserialize, Serialize};
@@ -41,19 +41,30 @@ pub struct VoiceCoil {
     force_n: Real,
 }
 
+/// The coil's channels: its force at the end of the cycle (slot 0), no noise signal.
+const SIGNALS: Signals = Signals {
+    channels: &[Channel {
+        name: "coil_force_n",
+        unit: "N",
+        description: "Coil force at the end of the cycle",
+        substep: None,
+    }],
+    noise: None,
+};
+
 // Its keys in `resodrive schema` and `resodrive plugins --keys voice_coil`.
 resodrive::core::register_plugin_schema!("motor", "voice_coil", VoiceCoil);
 
 #[typetag::serde(name = "voice_coil")]
 impl MotorModel for VoiceCoil {
-    fn integrate_cycle(
-        &mut self,
-        input: &CycleInput,
-        waveform: &Waveform,
-        state: &mut AxisState,
-        contacts: Contacts<'_>,
-        _probe: &mut dyn SubstepProbe,
-    ) -> CycleOutput {
+    fn integrate(&mut self, cycle: Cycle<'_>) -> CycleOutput {
+        let Cycle {
+            input,
+            waveform,
+            state,
+            contacts: Contacts { drive, guide },
+            ..
+        } = cycle;
         let clock = &input.clock;
         let h = clock.substep_s();
         let n = clock.substeps.max(1);
@@ -73,7 +84,6 @@ impl MotorModel for VoiceCoil {
             travel: input.travel,
             guide_estimate_n: Cell::new(0.0),
         };
-        let Contacts { drive, guide } = contacts;
         let (mut sum_force, mut sum_guide) = (0.0, 0.0);
         for _ in 0..n {
             self.force_n = command + (self.force_n - command) * keep;
@@ -88,8 +98,13 @@ impl MotorModel for VoiceCoil {
             guide_friction_n: mean(sum_guide),
             // The magnet sits on the parent: it takes the coil's force back.
             reaction_force_n: -mean(sum_force),
+            channels: [self.force_n, 0.0, 0.0, 0.0],
             ..CycleOutput::default()
         }
+    }
+
+    fn signals(&self) -> &'static Signals {
+        &SIGNALS
     }
 
     fn max_amplitude_n(&self) -> Real {

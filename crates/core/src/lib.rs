@@ -14,8 +14,12 @@ mod waveform;
 
 pub use clock::ServoClock;
 pub use error::{Error, InputError, ParamError, Validate};
-pub use trace::{AxisFrame, SubstepFrame, TraceSink};
-pub use waveform::{Electrode, MAX_TONES, ModeDirection, Tone, WaveShape, Waveform};
+pub use trace::{
+    AxisFrame, Channel, ChannelValues, MAX_CHANNELS, Signals, SubstepFrame, TraceSink,
+};
+pub use waveform::{
+    Electrode, MAX_TONES, ModeDirection, Tone, WaveShape, Waveform, WaveformTraits,
+};
 
 /// What every plugin is, whatever its family (friction law, drive scheme, controller, motor
 /// family): debuggable, sendable between threads, and clonable behind a `Box<dyn …>` (a stage

@@ -1,5 +1,61 @@
 use crate::{Real, Waveform};
 
+/// Most channels a motor declares: the length of [`AxisFrame::channels`] and
+/// [`SubstepFrame::channels`].
+pub const MAX_CHANNELS: usize = 4;
+
+/// The values of a motor's channels, in the order of its [`Signals::channels`] (the slots past
+/// its last channel hold 0). Fixed size, so frames stay `Copy` and a cycle allocates nothing.
+pub type ChannelValues = [Real; MAX_CHANNELS];
+
+/// A signal a motor family reports about its own internals (a vibrator's rocking angle, an
+/// inertia drive's element velocity), declared once by the family and named so in records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Channel {
+    /// Record key, ending in its unit (`vibrator_angle_rad`): letters, digits and `_`.
+    pub name: &'static str,
+    /// Unit as the records print it in brackets (`rad`, `m/s`).
+    pub unit: &'static str,
+    /// What the per-servo-cycle value is, for people, without the unit.
+    pub description: &'static str,
+    /// What the per-substep value is, without the unit, or `None` when the channel is only
+    /// reported once per servo cycle (its [`SubstepFrame`] slot is then 0 and not recorded).
+    pub substep: Option<&'static str>,
+}
+
+/// What a motor family reports besides the slider's motion: its channels and which of them,
+/// if any, is its noise signal (a velocity [m/s], what the WAV record plays and the noise
+/// level is computed from).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Signals {
+    /// The channels, at most [`MAX_CHANNELS`], in the order of [`AxisFrame::channels`].
+    pub channels: &'static [Channel],
+    /// Index into `channels` of the noise signal, `None` for a motor that declares none.
+    pub noise: Option<usize>,
+}
+
+impl Signals {
+    /// No channels and no noise signal.
+    pub const NONE: Signals = Signals {
+        channels: &[],
+        noise: None,
+    };
+
+    /// The channels reported per substep, with their slot in [`SubstepFrame::channels`].
+    pub fn substep_channels(&self) -> impl Iterator<Item = (usize, &'static Channel)> + '_ {
+        self.channels
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.substep.is_some())
+    }
+}
+
+impl Default for &'static Signals {
+    fn default() -> Self {
+        &Signals::NONE
+    }
+}
+
 /// What one axis did during one servo cycle, handed to a [`TraceSink`] at its end.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct AxisFrame {
@@ -25,10 +81,24 @@ pub struct AxisFrame {
     pub friction_n: Real,
     /// Mean guide friction force over the cycle [N].
     pub guide_friction_n: Real,
-    /// Vibrator rocking angle θ at the end of the cycle [rad] (MODEL.md §3).
-    pub vibrator_angle_rad: Real,
-    /// Vibrator tip velocity θ̇·l/2 at the end of the cycle [m/s]: the noise signal.
-    pub vibrator_tip_velocity_m_s: Real,
+    /// What the motor's channels are (names, units, the noise signal).
+    pub signals: &'static Signals,
+    /// The motor's channel values for the cycle, in the order of `signals.channels`.
+    pub channels: ChannelValues,
+}
+
+impl AxisFrame {
+    /// The motor's noise signal for the cycle [m/s], 0 for a motor that declares none.
+    #[inline]
+    pub fn noise_m_s(&self) -> Real {
+        self.signals.noise.map_or(0.0, |i| self.channels[i])
+    }
+
+    /// The value of the motor channel named `name`, if the motor declares one.
+    pub fn channel(&self, name: &str) -> Option<Real> {
+        let i = self.signals.channels.iter().position(|c| c.name == name)?;
+        Some(self.channels[i])
+    }
 }
 
 /// One substep of one axis, for detailed traces and force-waveform figures.
@@ -50,8 +120,9 @@ pub struct SubstepFrame {
     pub friction_n: Real,
     /// Guide friction force [N].
     pub guide_friction_n: Real,
-    /// Vibrator rocking angle [rad].
-    pub vibrator_angle_rad: Real,
+    /// The motor's channel values at the substep, in the order of its
+    /// [`Signals::channels`] (0 for channels it reports per servo cycle only).
+    pub channels: ChannelValues,
 }
 
 /// Receives what the servo loop produces. `()` is the no-op sink: pass `&mut ()` for

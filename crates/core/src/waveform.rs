@@ -99,6 +99,17 @@ pub enum WaveShape {
     },
 }
 
+/// What a drive scheme's waveforms are, as far as a motor must know to read them: the
+/// shape of their tones and whether they use both electrodes at once. A stage checks the
+/// pair once, at validation (`MotorModel::accepts`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WaveformTraits {
+    /// The periodic shape of every tone.
+    pub shape: WaveShape,
+    /// Whether tones go through both electrodes at once ([`Waveform::drives_both_electrodes`]).
+    pub both_electrodes: bool,
+}
+
 impl WaveShape {
     /// The shape's name as a stage file spells it (`"sine"`, `"sawtooth"`).
     pub fn name(self) -> &'static str {
@@ -143,7 +154,7 @@ impl WaveShape {
 /// Every tone is applied through one electrode: [`Waveform::electrode`] unless the tone was
 /// added with [`Waveform::push_on`], which names its own. A waveform whose tones use both
 /// electrodes at once ([`Waveform::drives_both_electrodes`], e.g. a two-source drive) is
-/// only for motors that say they read that (`MotorModel::accepts_both_electrodes`).
+/// only for motors that say they read that (`MotorModel::accepts`, [`WaveformTraits`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Waveform {
     tones: [Tone; MAX_TONES],

@@ -42,7 +42,7 @@ pub trait DriveScheme: resodrive_core::Plugin {
 
     /// Whether this scheme's waveforms apply tones through both electrodes at once
     /// ([`Waveform::push_on`]; default false), so a stage can refuse a motor that reads one
-    /// electrode only (`MotorModel::accepts_both_electrodes`).
+    /// electrode only (`MotorModel::accepts`).
     fn drives_both_electrodes(&self) -> bool {
         false
     }

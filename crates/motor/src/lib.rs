@@ -22,7 +22,10 @@ pub use resonant_plate::{
 };
 pub use slider::{Slider, SliderStep, TravelLimits};
 
-use resodrive_core::{AxisState, ParamError, Real, ServoClock, SubstepFrame, WaveShape, Waveform};
+use resodrive_core::{
+    AxisState, ChannelValues, ParamError, Real, ServoClock, Signals, SubstepFrame, WaveShape,
+    Waveform, WaveformTraits,
+};
 use resodrive_friction::FrictionLaw;
 
 /// What the rest of the stage imposes on one axis for one servo cycle (held constant).
@@ -51,6 +54,21 @@ pub struct Contacts<'a> {
     pub guide: &'a mut dyn FrictionLaw,
 }
 
+/// One servo cycle handed to [`MotorModel::integrate`]: everything held for the cycle and
+/// everything the motor advances, borrowed.
+pub struct Cycle<'a> {
+    /// The load the rest of the stage imposes (held).
+    pub input: &'a CycleInput,
+    /// The waveform the drive applies (held, ZOH).
+    pub waveform: &'a Waveform,
+    /// Slider position and velocity, advanced by the motor.
+    pub state: &'a mut AxisState,
+    /// The axis' two friction contacts.
+    pub contacts: Contacts<'a>,
+    /// Receives substep frames when it wants them (`&mut ()`: none).
+    pub probe: &'a mut dyn SubstepProbe,
+}
+
 /// What a motor reports about one servo cycle (means over the cycle unless noted).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CycleOutput {
@@ -65,10 +83,9 @@ pub struct CycleOutput {
     /// Mean reaction force the motor puts on the axis' parent along the axis [N]
     /// (the motor housing sits on the parent).
     pub reaction_force_n: Real,
-    /// Vibrator rocking angle at the end of the cycle [rad] (0 for motors without one).
-    pub vibrator_angle_rad: Real,
-    /// Vibrator tip velocity θ̇·l/2 averaged over the cycle [m/s]: the noise signal (§3).
-    pub vibrator_tip_velocity_m_s: Real,
+    /// The motor's own channels for the cycle, in the order it declares them
+    /// ([`MotorModel::signals`]; units and meaning as declared there).
+    pub channels: ChannelValues,
 }
 
 /// A derived quantity `resodrive inspect` prints.
@@ -82,7 +99,7 @@ pub struct Figure {
     pub doc: &'static str,
 }
 
-/// Receives substep frames from inside [`MotorModel::integrate_cycle`] when asked to.
+/// Receives substep frames from inside [`MotorModel::integrate`] when asked to.
 pub trait SubstepProbe {
     /// Whether frames are wanted at all (checked once per cycle).
     fn wants_substeps(&self) -> bool;
@@ -103,11 +120,17 @@ impl SubstepProbe for () {
 ///
 /// Lifecycle: deserialized from the stage's `motor` table, [`MotorModel::validate`]d,
 /// [`MotorModel::reset`] with the run's seed, then [`MotorModel::integrate_cycle`] once per
-/// servo cycle. It never allocates after `reset`.
+/// servo cycle (which calls [`MotorModel::integrate`], the method a family writes). It never allocates after `reset`.
 #[typetag::serde(tag = "type")]
 pub trait MotorModel: resodrive_core::Plugin {
-    /// Integrates the axis over servo cycle `input.cycle` under the (held) `waveform`,
-    /// advancing `state` (slider position and velocity) and the motor's own state.
+    /// Integrates the axis over servo cycle `cycle.input.cycle` under the (held)
+    /// `cycle.waveform`, advancing `cycle.state` (slider position and velocity) and the
+    /// motor's own state. The one method a family must write; callers use
+    /// [`MotorModel::integrate_cycle`].
+    fn integrate(&mut self, cycle: Cycle<'_>) -> CycleOutput;
+
+    /// [`MotorModel::integrate`] with the cycle's parts as arguments (not to be overridden).
+    #[inline]
     fn integrate_cycle(
         &mut self,
         input: &CycleInput,
@@ -115,24 +138,31 @@ pub trait MotorModel: resodrive_core::Plugin {
         state: &mut AxisState,
         contacts: Contacts<'_>,
         probe: &mut dyn SubstepProbe,
-    ) -> CycleOutput;
-
-    /// Whether this motor reads waveforms of `shape` (default: every shape). A motor that
-    /// integrates its own sine oscillators, ignoring [`Waveform::shape`], returns false for
-    /// the other shapes, so a stage pairing it with such a drive is refused at load
-    /// ([`shape_mismatch`]) instead of running as if the drive were a sine.
-    fn accepts(&self, shape: &WaveShape) -> bool {
-        let _ = shape;
-        true
+    ) -> CycleOutput {
+        self.integrate(Cycle {
+            input,
+            waveform,
+            state,
+            contacts,
+            probe,
+        })
     }
 
-    /// Whether this motor reads waveforms whose tones use both electrodes at once
-    /// ([`Waveform::drives_both_electrodes`]; default false). A motor that reads only
-    /// [`Waveform::electrode`] returns false, so a stage pairing it with a drive that
-    /// excites both electrodes (`DriveScheme::drives_both_electrodes`) is refused at load
-    /// ([`electrode_mismatch`]) instead of running every tone through one electrode.
-    fn accepts_both_electrodes(&self) -> bool {
-        false
+    /// Whether this motor reads the waveforms a drive with `traits` emits. Default: every
+    /// shape, one electrode at a time. A motor that integrates its own sine oscillators,
+    /// ignoring [`Waveform::shape`], refuses the other shapes; one that reads only
+    /// [`Waveform::electrode`] refuses tones on both electrodes at once. A stage pairing
+    /// the motor with a drive it refuses is refused at load ([`mismatch`]) instead of
+    /// running as if the drive were a one-electrode sine.
+    fn accepts(&self, traits: &WaveformTraits) -> bool {
+        !traits.both_electrodes
+    }
+
+    /// The channels this motor reports in [`CycleOutput::channels`] and
+    /// [`SubstepFrame::channels`], with names, units and which one is its noise signal;
+    /// records label them so (default: none). Declared once, the same for every instance.
+    fn signals(&self) -> &'static Signals {
+        &Signals::NONE
     }
 
     /// Tip-force amplitude at full voltage a_max [N], handed to the drive scheme.
@@ -157,49 +187,39 @@ resodrive_core::plugin_family_json_schema!(MotorModel, "motor");
 
 resodrive_core::dyn_clone::clone_trait_object!(MotorModel);
 
-/// The refusal of a drive whose waveform shape the motor cannot read, or `None` when it
-/// can: names the motor, the drive (`drive_name`, its plugin name) and the shapes the
-/// motor reads. The key is the axis' `drive` table.
-pub fn shape_mismatch(
+/// The refusal of a drive whose waveforms (`traits`) the motor cannot read, or `None` when
+/// the pair works: names the motor, the drive (`drive_name`, its plugin name) and what the
+/// motor reads instead (the shapes it reads, or one electrode at a time). The key is the
+/// axis' `drive` table.
+pub fn mismatch(
     motor: &dyn MotorModel,
-    shape: &WaveShape,
+    traits: &WaveformTraits,
     drive_name: &str,
 ) -> Option<ParamError> {
-    if motor.accepts(shape) {
+    if motor.accepts(traits) {
         return None;
     }
-    let readable: Vec<&str> = [WaveShape::Sine, WaveShape::Sawtooth { rise_fraction: 0.9 }]
-        .iter()
-        .filter(|s| motor.accepts(s))
-        .map(|s| s.name())
-        .collect();
-    Some(ParamError::new(
-        "drive",
+    let one_electrode = |shape: WaveShape| WaveformTraits {
+        shape,
+        both_electrodes: false,
+    };
+    let message = if !motor.accepts(&one_electrode(traits.shape)) {
+        let readable: Vec<&str> = [WaveShape::Sine, WaveShape::Sawtooth { rise_fraction: 0.9 }]
+            .into_iter()
+            .filter(|&s| motor.accepts(&one_electrode(s)))
+            .map(WaveShape::name)
+            .collect();
         format!(
             "drive `{drive_name}` emits {} waveforms, which motor `{}` cannot read; it reads {}: choose a drive that emits one of them",
-            shape.name(),
+            traits.shape.name(),
             motor.typetag_name(),
             readable.join(", ")
-        ),
-    ))
-}
-
-/// The refusal of a drive that excites both electrodes at once (`both` true) on a motor
-/// that reads one electrode only, or `None` when the pair works. The key is the axis'
-/// `drive` table.
-pub fn electrode_mismatch(
-    motor: &dyn MotorModel,
-    both: bool,
-    drive_name: &str,
-) -> Option<ParamError> {
-    if !both || motor.accepts_both_electrodes() {
-        return None;
-    }
-    Some(ParamError::new(
-        "drive",
+        )
+    } else {
         format!(
             "drive `{drive_name}` excites both electrodes at once, which motor `{}` cannot read (it drives one electrode at a time): choose a one-electrode drive or a motor that reads both (resonant_plate)",
             motor.typetag_name()
-        ),
-    ))
+        )
+    };
+    Some(ParamError::new("drive", message))
 }

@@ -444,6 +444,17 @@ pub(crate) enum GridReading {
     Window,
 }
 
+/// The three buffers [`ModeBank::grid_sums`] writes, one value per substep of the grid (what
+/// each holds: [`GridReading`]).
+pub(crate) struct GridOut<'a> {
+    /// Electrode A's sum (or `Re(X Ȳ)` for the window reading).
+    pub wa: &'a mut [Real],
+    /// Electrode B's sum (0 for the window reading).
+    pub wb: &'a mut [Real],
+    /// The normal sum.
+    pub wy: &'a mut [Real],
+}
+
 /// Envelopes below this magnitude [N] with no command are dropped (the mode is at rest).
 const ENVELOPE_FLOOR_N: Real = 1e-12;
 
@@ -579,14 +590,9 @@ impl ModeBank {
     /// every substep independent of the others: the loops vectorize.
     // The one `unsafe` of the crate: calling the AVX2 build after checking the CPU has AVX2.
     #[allow(unsafe_code)]
-    pub fn grid_sums(
-        &mut self,
-        reading: GridReading,
-        wa: &mut [Real],
-        wb: &mut [Real],
-        wy: &mut [Real],
-    ) {
+    pub fn grid_sums(&mut self, reading: GridReading, out: GridOut<'_>) {
         let n = self.grid.n;
+        let GridOut { wa, wb, wy } = &out;
         assert!(
             wa.len() == n && wb.len() == n && wy.len() == n,
             "grid not sized for the cycle"
@@ -599,10 +605,10 @@ impl ModeBank {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { self.grid_sums_avx2(reading, wa, wb, wy) };
+            unsafe { self.grid_sums_avx2(reading, out) };
             return;
         }
-        self.grid_sums_portable(reading, wa, wb, wy);
+        self.grid_sums_portable(reading, out);
     }
 
     /// [`ModeBank::grid_sums`] compiled for AVX2 (four lanes instead of SSE2's two). No FMA:
@@ -610,24 +616,13 @@ impl ModeBank {
     /// are bit-identical on machines with and without AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn grid_sums_avx2(
-        &mut self,
-        reading: GridReading,
-        wa: &mut [Real],
-        wb: &mut [Real],
-        wy: &mut [Real],
-    ) {
-        self.grid_sums_portable(reading, wa, wb, wy);
+    fn grid_sums_avx2(&mut self, reading: GridReading, out: GridOut<'_>) {
+        self.grid_sums_portable(reading, out);
     }
 
     #[inline(always)]
-    fn grid_sums_portable(
-        &mut self,
-        reading: GridReading,
-        wa: &mut [Real],
-        wb: &mut [Real],
-        wy: &mut [Real],
-    ) {
+    fn grid_sums_portable(&mut self, reading: GridReading, out: GridOut<'_>) {
+        let GridOut { wa, wb, wy } = out;
         let n = self.grid.n;
         let live = &self.osc[..self.live];
         // A lone oscillator (single-source drive, steady): its normal sum is a multiple of its
@@ -649,33 +644,16 @@ impl ModeBank {
                 (&mut *br, &mut *bi, 1)
             };
             // The group sums take c·p; a group's first oscillator writes, the rest add.
-            let c = [o.cx, o.cy];
-            accumulate(
-                gr,
-                gi,
-                rr,
-                ri,
-                sr,
-                si,
-                o.u.scale(c[0]),
-                o.v.scale(c[0]),
-                o.decaying,
-                used[g],
-            );
+            let powers = PowerRows { rr, ri, sr, si };
+            let term = |c: Real| Term {
+                u: o.u.scale(c),
+                v: o.v.scale(c),
+                decaying: o.decaying,
+            };
+            accumulate((gr, gi), powers, term(o.cx), used[g]);
             used[g] = true;
             if o.cy != 0.0 && !lone {
-                accumulate(
-                    yr,
-                    yi,
-                    rr,
-                    ri,
-                    sr,
-                    si,
-                    o.u.scale(c[1]),
-                    o.v.scale(c[1]),
-                    o.decaying,
-                    used[2],
-                );
+                accumulate((&mut *yr, &mut *yi), powers, term(o.cy), used[2]);
                 used[2] = true;
             }
         }
@@ -813,22 +791,32 @@ impl ModeBank {
     }
 }
 
-/// `g += u·r^j + v·s^j` over the grid (`g = …` when `!add`), complex, as structure of arrays;
-/// the `v` part only for a decaying mode.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn accumulate(
-    gr: &mut [Real],
-    gi: &mut [Real],
-    rr: &[Real],
-    ri: &[Real],
-    sr: &[Real],
-    si: &[Real],
+/// One oscillator's power rows on the grid, structure of arrays: `r^j` (`rr`, `ri`: real and
+/// imaginary parts) and `s^j` (`sr`, `si`), j = 0…n−1.
+#[derive(Clone, Copy)]
+struct PowerRows<'a> {
+    rr: &'a [Real],
+    ri: &'a [Real],
+    sr: &'a [Real],
+    si: &'a [Real],
+}
+
+/// What one oscillator adds to a group sum: `u·r^j + v·s^j`, the `v` part only for a
+/// `decaying` mode.
+#[derive(Clone, Copy)]
+struct Term {
     u: Cx,
     v: Cx,
     decaying: bool,
-    add: bool,
-) {
+}
+
+/// `g += u·r^j + v·s^j` over the grid (`g = …` when `!add`), complex, as structure of arrays
+/// (`g` is its real and imaginary rows).
+#[inline(always)]
+fn accumulate(g: (&mut [Real], &mut [Real]), powers: PowerRows<'_>, term: Term, add: bool) {
+    let (gr, gi) = g;
+    let PowerRows { rr, ri, sr, si } = powers;
+    let Term { u, v, decaying } = term;
     let n = gr.len();
     let (gi, rr, ri, sr, si) = (&mut gi[..n], &rr[..n], &ri[..n], &sr[..n], &si[..n]);
     match (decaying, add) {
@@ -945,7 +933,14 @@ mod tests {
             ] {
                 bank.begin_cycle(&w, &modes, t0, h, period, 0.5 * h);
                 let mut reference = bank.clone();
-                bank.grid_sums(reading, &mut wa, &mut wb, &mut wy);
+                bank.grid_sums(
+                    reading,
+                    GridOut {
+                        wa: &mut wa,
+                        wb: &mut wb,
+                        wy: &mut wy,
+                    },
+                );
                 for j in 0..n {
                     let (a, b, y) = match reading {
                         GridReading::Envelopes => reference.lumped_envelopes(),

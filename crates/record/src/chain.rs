@@ -2,7 +2,7 @@
 
 use crate::messages::TransformSource;
 use crate::{RecordError, RecordResult};
-use resodrive_core::{AxisFrame, Real};
+use resodrive_core::{AxisFrame, Real, Signals};
 use serde::{Deserialize, Serialize};
 
 /// How an axis moves its carriage frame relative to its parent frame.
@@ -37,6 +37,10 @@ pub struct AxisLink {
     /// Prismatic (default) or revolute.
     #[serde(default)]
     pub joint: JointKind,
+    /// The channels of the axis' motor (`MotorModel::signals`), which its servo and substep
+    /// messages end with; not part of a chain file (default: none).
+    #[serde(skip)]
+    pub signals: &'static Signals,
 }
 
 /// A frame rigidly fixed to its parent (the base in the world, the payload on the top carriage).
@@ -88,7 +92,8 @@ impl KinematicChain {
 
     /// A serial stack: `base` in `world`, then axis `i` (frame `<name>_carriage`) on axis
     /// `i − 1`'s carriage (the first on `base`), each with its `(name, direction, offset_m)`,
-    /// and a `payload` frame at `payload_offset_m` on the top carriage.
+    /// and a `payload` frame at `payload_offset_m` on the top carriage. The axes declare no
+    /// motor channels: set [`AxisLink::signals`] for records that carry them.
     pub fn stacked(axes: &[(&str, [Real; 3], [Real; 3])], payload_offset_m: [Real; 3]) -> Self {
         let mut parent = String::from("base");
         let mut links = Vec::with_capacity(axes.len());
@@ -101,6 +106,7 @@ impl KinematicChain {
                 direction,
                 offset_m,
                 joint: JointKind::Prismatic,
+                signals: &Signals::NONE,
             });
         }
         Self {

@@ -1,7 +1,7 @@
 //! CSV of the servo topic, for people who live in pandas.
 
 use crate::{RecordError, RecordResult};
-use resodrive_core::{AxisFrame, MAX_TONES, Real, TraceSink};
+use resodrive_core::{AxisFrame, MAX_TONES, Real, Signals, TraceSink};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 
@@ -36,29 +36,28 @@ const HEAD_COLUMNS: [&str; 7] = [
     "velocity_m_s",
     "effort",
 ];
-const TAIL_COLUMNS: [&str; 6] = [
+const TAIL_COLUMNS: [&str; 4] = [
     "electrode",
     "normal_load_n",
     "friction_n",
     "guide_friction_n",
-    "vibrator_angle_rad",
-    "vibrator_tip_velocity_m_s",
 ];
 
 /// Writes the servo topic as CSV: a header with units in the names, then one row per
 /// recorded servo cycle. Columns: `t_s`, then per axis `command_m`, `command_velocity_m_s`,
 /// `position_m`, `encoder_m`, `error_m`, `velocity_m_s`, `effort`, `tone<i>_amplitude_n`,
 /// `tone<i>_frequency_hz` (i < [`CsvConfig::tone_columns`]), `electrode` (+1 A / −1 B),
-/// `normal_load_n`, `friction_n`, `guide_friction_n`, `vibrator_angle_rad`,
-/// `vibrator_tip_velocity_m_s`, prefixed `<axis>.` when there is more than one axis
-/// (`x.position_m`). Floats print shortest round-trip, so the bytes are deterministic.
+/// `normal_load_n`, `friction_n`, `guide_friction_n`, then the channels of the axis' motor
+/// (`vibrator_angle_rad`, `vibrator_tip_velocity_m_s` for the resonant plate), prefixed
+/// `<axis>.` when there is more than one axis (`x.position_m`). Floats print shortest round-trip, so the bytes are deterministic.
 /// Buffered inside, and the buffer goes to `W` in whole rows only ([`CSV_FLUSH_BYTES`] at a
 /// time; pass an unbuffered `File`), so a killed run leaves a file readable to its last full
 /// row. A write error is kept, returned by [`CsvSink::finish`], and stops writing.
 pub struct CsvSink<W: Write> {
     out: W,
     buf: Vec<u8>,
-    axes: usize,
+    /// Per axis, how many motor channels its columns end with.
+    channels: Vec<usize>,
     every: u64,
     tone_columns: usize,
     cycles: u64,
@@ -67,20 +66,21 @@ pub struct CsvSink<W: Write> {
 }
 
 impl<W: Write> CsvSink<W> {
-    /// Writes the header for the axes `axis_names` (stage order, as the engine's frames).
+    /// Writes the header for the axes `axes` (stage order, as the engine's frames): each its
+    /// name and the channels of its motor (`MotorModel::signals`).
     pub fn new<S: AsRef<str>>(
         writer: W,
-        axis_names: &[S],
+        axes: &[(S, &'static Signals)],
         config: &CsvConfig,
     ) -> RecordResult<Self> {
+        let axis_names: Vec<&str> = axes.iter().map(|(name, _)| name.as_ref()).collect();
         if axis_names.is_empty() {
             return Err(RecordError::config("CSV: no axes"));
         }
         if config.every == 0 {
             return Err(RecordError::config("CSV: `every` must be at least 1"));
         }
-        for name in axis_names {
-            let name = name.as_ref();
+        for &name in &axis_names {
             if name.is_empty() || name.contains([',', '"', '\n', '\r']) {
                 return Err(RecordError::config(format!(
                     "CSV: axis name `{name}` cannot head a column"
@@ -89,8 +89,8 @@ impl<W: Write> CsvSink<W> {
         }
         let mut out = Vec::with_capacity(CSV_FLUSH_BYTES + 4096);
         out.write_all(b"t_s")?;
-        for name in axis_names {
-            let prefix = if axis_names.len() > 1 {
+        for (name, signals) in axes {
+            let prefix = if axes.len() > 1 {
                 format!("{}.", name.as_ref())
             } else {
                 String::new()
@@ -107,12 +107,15 @@ impl<W: Write> CsvSink<W> {
             for column in TAIL_COLUMNS {
                 write!(out, ",{prefix}{column}")?;
             }
+            for channel in signals.channels {
+                write!(out, ",{prefix}{}", channel.name)?;
+            }
         }
         out.write_all(b"\n")?;
         Ok(Self {
             out: writer,
             buf: out,
-            axes: axis_names.len(),
+            channels: axes.iter().map(|(_, s)| s.channels.len()).collect(),
             every: u64::from(config.every),
             tone_columns: config.tone_columns,
             cycles: 0,
@@ -153,7 +156,7 @@ impl<W: Write> CsvSink<W> {
     fn format_row(&mut self, t_s: Real, axes: &[AxisFrame]) -> std::io::Result<()> {
         let out = &mut self.buf;
         write_real(out, t_s)?;
-        for frame in axes.iter().take(self.axes) {
+        for (frame, &channels) in axes.iter().zip(&self.channels) {
             for value in [
                 frame.command_m,
                 frame.command_velocity_m_s,
@@ -183,20 +186,20 @@ impl<W: Write> CsvSink<W> {
             } else {
                 b",-1"
             })?;
-            for value in [
+            let tail = [
                 frame.normal_load_n,
                 frame.friction_n,
                 frame.guide_friction_n,
-                frame.vibrator_angle_rad,
-                frame.vibrator_tip_velocity_m_s,
-            ] {
+            ];
+            for &value in tail.iter().chain(&frame.channels[..channels]) {
                 out.write_all(b",")?;
                 write_real(out, value)?;
             }
         }
         // A frame missing for an axis leaves its cells empty, so every row has every column.
-        let per_axis = HEAD_COLUMNS.len() + 2 * self.tone_columns + TAIL_COLUMNS.len();
-        for _ in axes.len().min(self.axes)..self.axes {
+        for &channels in self.channels.iter().skip(axes.len()) {
+            let per_axis =
+                HEAD_COLUMNS.len() + 2 * self.tone_columns + TAIL_COLUMNS.len() + channels;
             for _ in 0..per_axis {
                 out.write_all(b",")?;
             }
@@ -222,7 +225,11 @@ fn write_real(out: &mut impl Write, value: Real) -> std::io::Result<()> {
 
 impl<W: Write> TraceSink for CsvSink<W> {
     fn servo(&mut self, _cycle: u64, t_s: Real, axes: &[AxisFrame]) {
-        debug_assert_eq!(axes.len(), self.axes, "one frame per axis of the header");
+        debug_assert_eq!(
+            axes.len(),
+            self.channels.len(),
+            "one frame per axis of the header"
+        );
         let due = self.cycles.is_multiple_of(self.every);
         self.cycles += 1;
         if !due || self.error.is_some() {
@@ -238,13 +245,24 @@ impl<W: Write> TraceSink for CsvSink<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use resodrive_core::{ModeDirection, Tone, Waveform};
+    use resodrive_core::{Channel, ModeDirection, Tone, Waveform};
+
+    /// One motor channel.
+    const ONE: Signals = Signals {
+        channels: &[Channel {
+            name: "element_velocity_m_s",
+            unit: "m/s",
+            description: "Element velocity",
+            substep: None,
+        }],
+        noise: Some(0),
+    };
 
     #[test]
     fn one_axis_has_no_prefix_and_rows_match_the_header() {
         let mut sink = CsvSink::new(
             Vec::new(),
-            &["x"],
+            &[("x", &ONE)],
             &CsvConfig {
                 every: 2,
                 tone_columns: 1,
@@ -262,6 +280,8 @@ mod tests {
             let f = AxisFrame {
                 position_m: cycle as Real * 1e-9,
                 waveform,
+                signals: &ONE,
+                channels: [cycle as Real * 1e-3, 0.0, 0.0, 0.0],
                 ..Default::default()
             };
             sink.servo(cycle, cycle as Real * 5e-5, &[f]);
@@ -278,14 +298,26 @@ mod tests {
         assert_eq!(row2[0], "0.0001");
         assert_eq!(row2[3], "2e-9");
         assert_eq!(row2[8], "20.0");
+        assert!(lines[0].ends_with(",guide_friction_n,element_velocity_m_s"));
+        assert_eq!(row2.last(), Some(&"0.002"));
     }
 
     #[test]
     fn several_axes_are_prefixed() {
-        let sink = CsvSink::new(Vec::new(), &["x", "y"], &CsvConfig::default()).expect("sink");
+        let sink = CsvSink::new(
+            Vec::new(),
+            &[("x", &Signals::NONE), ("y", &ONE)],
+            &CsvConfig::default(),
+        )
+        .expect("sink");
         let text = String::from_utf8(sink.finish().expect("finish")).expect("utf8");
         assert!(text.starts_with("t_s,x.command_m,"));
         assert!(text.contains(",y.position_m,"));
         assert!(text.contains(",x.tone3_frequency_hz,"));
+        assert!(text.contains(",x.guide_friction_n,y.command_m,"));
+        assert!(
+            text.trim_end()
+                .ends_with(",y.guide_friction_n,y.element_velocity_m_s")
+        );
     }
 }

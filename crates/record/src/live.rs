@@ -10,7 +10,7 @@ use crate::{RecordError, RecordResult};
 use foxglove::{
     Context, PartialMetadata, RawChannel, Schema, WebSocketServer, WebSocketServerHandle,
 };
-use resodrive_core::{AxisFrame, Real, TraceSink};
+use resodrive_core::{AxisFrame, Real, Signals, TraceSink};
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -54,7 +54,8 @@ pub struct LiveSink {
     /// The channels' context: the server and the channels only hold weak references to it.
     _ctx: Arc<Context>,
     addr: SocketAddr,
-    servo: Vec<Arc<RawChannel>>,
+    /// Per axis: its servo channel and the motor's channels its schema names.
+    servo: Vec<(Arc<RawChannel>, &'static Signals)>,
     tf: Arc<RawChannel>,
     frames: ChainFrames,
     buf: Vec<u8>,
@@ -100,16 +101,17 @@ impl LiveSink {
         let err = foxglove_error(addr);
         // A context of its own: nothing else in the process logs to this server.
         let ctx = Context::new();
-        let json =
-            |name: &str, text: &'static str| Schema::new(name, "jsonschema", text.as_bytes());
+        let json = |name: &str, text: String| Schema::new(name, "jsonschema", text.into_bytes());
         let servo = chain
             .axes
             .iter()
             .map(|link| {
+                let schema = schemas::servo_schema(link.signals);
                 ctx.channel_builder(servo_topic(&link.name))
                     .message_encoding("json")
-                    .schema(json(schemas::SERVO_SCHEMA_NAME, schemas::SERVO_SCHEMA))
+                    .schema(json(schemas::SERVO_SCHEMA_NAME, schema))
                     .build_raw()
+                    .map(|channel| (channel, link.signals))
                     .map_err(&err)
             })
             .collect::<RecordResult<Vec<_>>>()?;
@@ -118,7 +120,7 @@ impl LiveSink {
             .message_encoding("json")
             .schema(json(
                 schemas::FRAME_TRANSFORMS_SCHEMA_NAME,
-                schemas::FRAME_TRANSFORMS_SCHEMA,
+                schemas::FRAME_TRANSFORMS_SCHEMA.to_owned(),
             ))
             .build_raw()
             .map_err(&err)?;
@@ -184,7 +186,7 @@ impl TraceSink for LiveSink {
         if !due {
             return;
         }
-        let listened = self.tf.has_sinks() || self.servo.iter().any(|c| c.has_sinks());
+        let listened = self.tf.has_sinks() || self.servo.iter().any(|(c, _)| c.has_sinks());
         if !listened {
             return;
         }
@@ -194,12 +196,12 @@ impl TraceSink for LiveSink {
         }
         self.last = Some(now);
         let log_time = time_ns(t_s);
-        for (channel, frame) in self.servo.iter().zip(axes) {
+        for ((channel, signals), frame) in self.servo.iter().zip(axes) {
             if !channel.has_sinks() {
                 continue;
             }
             self.buf.clear();
-            messages::write_servo(&mut self.buf, cycle, t_s, frame);
+            messages::write_servo(&mut self.buf, signals, cycle, t_s, frame);
             Self::log(channel, &self.buf, log_time);
         }
         if self.tf.has_sinks() {

@@ -6,7 +6,7 @@ use crate::schemas::{self, MetricsKind};
 use crate::{RecordError, RecordResult};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
-use resodrive_core::{AxisFrame, Real, SubstepFrame, TraceSink};
+use resodrive_core::{AxisFrame, Real, Signals, SubstepFrame, TraceSink};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
@@ -122,6 +122,8 @@ fn without_nulls(value: &serde_json::Value) -> serde_json::Value {
 
 /// One axis's channels and counters.
 struct AxisChannels {
+    /// The motor's channels, as the axis' schemas name them.
+    signals: &'static Signals,
     servo: u16,
     servo_sequence: u32,
     substep: Option<u16>,
@@ -206,16 +208,20 @@ impl<W: Write + Seek> McapSink<W> {
         let json_schema = |w: &mut Writer<W>, name: &str, text: &str| {
             w.add_schema(name, "jsonschema", text.as_bytes())
         };
-        let servo_schema = json_schema(&mut w, schemas::SERVO_SCHEMA_NAME, schemas::SERVO_SCHEMA)?;
-        let substep_schema = if config.substep_every > 0 {
-            Some(json_schema(
-                &mut w,
-                schemas::SUBSTEP_SCHEMA_NAME,
-                schemas::SUBSTEP_SCHEMA,
-            )?)
-        } else {
-            None
-        };
+        // One servo and one substep schema per axis, from its motor's channels (the writer
+        // stores a schema once however many axes share it).
+        let mut servo_schemas = Vec::with_capacity(chain.axes.len());
+        for link in &chain.axes {
+            let text = schemas::servo_schema(link.signals);
+            servo_schemas.push(json_schema(&mut w, schemas::SERVO_SCHEMA_NAME, &text)?);
+        }
+        let mut substep_schemas = Vec::with_capacity(chain.axes.len());
+        if config.substep_every > 0 {
+            for link in &chain.axes {
+                let text = schemas::substep_schema(link.signals);
+                substep_schemas.push(json_schema(&mut w, schemas::SUBSTEP_SCHEMA_NAME, &text)?);
+            }
+        }
         let tf_schema = json_schema(
             &mut w,
             schemas::FRAME_TRANSFORMS_SCHEMA_NAME,
@@ -229,16 +235,21 @@ impl<W: Write + Seek> McapSink<W> {
         )?;
 
         let mut axes = Vec::with_capacity(chain.axes.len());
-        for link in &chain.axes {
-            let servo =
-                w.add_channel(servo_schema, &servo_topic(&link.name), "json", &no_metadata)?;
-            let substep = match substep_schema {
-                Some(schema) => {
+        for (i, link) in chain.axes.iter().enumerate() {
+            let servo = w.add_channel(
+                servo_schemas[i],
+                &servo_topic(&link.name),
+                "json",
+                &no_metadata,
+            )?;
+            let substep = match substep_schemas.get(i) {
+                Some(&schema) => {
                     Some(w.add_channel(schema, &substep_topic(&link.name), "json", &no_metadata)?)
                 }
                 None => None,
             };
             axes.push(AxisChannels {
+                signals: link.signals,
                 servo,
                 servo_sequence: 0,
                 substep,
@@ -353,7 +364,7 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
         self.last_log_time_ns = self.last_log_time_ns.max(log_time);
         for (channels, frame) in self.axes.iter_mut().zip(axes) {
             self.buf.clear();
-            messages::write_servo(&mut self.buf, cycle, t_s, frame);
+            messages::write_servo(&mut self.buf, channels.signals, cycle, t_s, frame);
             Self::emit(
                 &mut self.writer,
                 &mut self.error,
@@ -415,7 +426,7 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
         let log_time = time_ns(frame.t_s);
         self.last_log_time_ns = self.last_log_time_ns.max(log_time);
         self.buf.clear();
-        messages::write_substep(&mut self.buf, frame);
+        messages::write_substep(&mut self.buf, channels.signals, frame);
         Self::emit(
             &mut self.writer,
             &mut self.error,

@@ -2,7 +2,7 @@
 //! serializer, no JSON tree).
 
 use crate::chain::Pose;
-use resodrive_core::{AxisFrame, Real, SubstepFrame};
+use resodrive_core::{AxisFrame, Channel, Real, Signals, SubstepFrame};
 
 /// Simulated time [s] → MCAP log time [ns], rounded; negative or NaN times give 0.
 #[inline]
@@ -29,6 +29,22 @@ fn field(buf: &mut Vec<u8>, key: &[u8], v: Real) {
     put_f64(buf, v);
 }
 
+/// Appends `,"<name>":` and `v` for a motor channel (its name needs no JSON escaping: letters,
+/// digits and `_`, as [`Channel::name`] says).
+#[inline]
+fn channel_field(buf: &mut Vec<u8>, channel: &Channel, v: Real) {
+    debug_assert!(
+        channel
+            .name
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_')
+    );
+    buf.extend_from_slice(b",\"");
+    buf.extend_from_slice(channel.name.as_bytes());
+    buf.extend_from_slice(b"\":");
+    put_f64(buf, v);
+}
+
 /// Appends `items` as a JSON array of numbers.
 #[inline]
 fn put_array(buf: &mut Vec<u8>, items: impl Iterator<Item = Real>) {
@@ -52,7 +68,8 @@ fn put_str(buf: &mut Vec<u8>, s: &str) {
 /// from the message struct (the same keys in the same order, the same number formatting, so
 /// the same bytes; `servo_bytes_equal_serde_json` checks it), from field names fixed at
 /// compile time and one float formatter call per number, with no serializer in between.
-pub fn write_servo(buf: &mut Vec<u8>, cycle: u64, t_s: Real, f: &AxisFrame) {
+/// The motor's channels close the object, named as `signals` (the axis' schema) declares.
+pub fn write_servo(buf: &mut Vec<u8>, signals: &Signals, cycle: u64, t_s: Real, f: &AxisFrame) {
     let tones = f.waveform.tones();
     field(buf, b"{\"t_s\":", t_s);
     buf.extend_from_slice(b",\"cycle\":");
@@ -89,18 +106,15 @@ pub fn write_servo(buf: &mut Vec<u8>, cycle: u64, t_s: Real, f: &AxisFrame) {
     field(buf, b",\"normal_load_n\":", f.normal_load_n);
     field(buf, b",\"friction_n\":", f.friction_n);
     field(buf, b",\"guide_friction_n\":", f.guide_friction_n);
-    field(buf, b",\"vibrator_angle_rad\":", f.vibrator_angle_rad);
-    field(
-        buf,
-        b",\"vibrator_tip_velocity_m_s\":",
-        f.vibrator_tip_velocity_m_s,
-    );
+    for (channel, &v) in signals.channels.iter().zip(&f.channels) {
+        channel_field(buf, channel, v);
+    }
     buf.push(b'}');
 }
 
 /// Appends the `/resodrive/<axis>/substep` JSON of `f` to `buf` (as [`write_servo`]: fixed
-/// keys, serde_json's bytes).
-pub fn write_substep(buf: &mut Vec<u8>, f: &SubstepFrame) {
+/// keys, serde_json's bytes), with the channels `signals` reports per substep.
+pub fn write_substep(buf: &mut Vec<u8>, signals: &Signals, f: &SubstepFrame) {
     field(buf, b"{\"t_s\":", f.t_s);
     field(buf, b",\"position_m\":", f.position_m);
     field(buf, b",\"velocity_m_s\":", f.velocity_m_s);
@@ -109,7 +123,9 @@ pub fn write_substep(buf: &mut Vec<u8>, f: &SubstepFrame) {
     field(buf, b",\"normal_load_n\":", f.normal_load_n);
     field(buf, b",\"friction_n\":", f.friction_n);
     field(buf, b",\"guide_friction_n\":", f.guide_friction_n);
-    field(buf, b",\"vibrator_angle_rad\":", f.vibrator_angle_rad);
+    for (i, channel) in signals.substep_channels() {
+        channel_field(buf, channel, f.channels[i]);
+    }
     buf.push(b'}');
 }
 
@@ -199,10 +215,12 @@ mod tests {
             error_m: -3.5e-9,
             effort: -0.5,
             waveform,
+            signals: &reference::PLATE,
+            channels: [2.5e-6, -1e-3, 0.0, 0.0],
             ..Default::default()
         };
         let mut buf = Vec::new();
-        write_servo(&mut buf, 7, 3.5e-4, &frame);
+        write_servo(&mut buf, &reference::PLATE, 7, 3.5e-4, &frame);
         let v: serde_json::Value = serde_json::from_slice(&buf).expect("valid JSON");
         assert_eq!(v["cycle"], 7);
         assert_eq!(v["t_s"], 3.5e-4);
@@ -213,8 +231,11 @@ mod tests {
         assert_eq!(v["electrode"], -1);
         assert_eq!(v["tone_amplitudes_n"], serde_json::json!([12.5, 3.0]));
         assert_eq!(v["tone_frequencies_hz"], serde_json::json!([155e3, 310e3]));
+        assert_eq!(v["vibrator_angle_rad"], 2.5e-6);
+        assert_eq!(v["vibrator_tip_velocity_m_s"], -1e-3);
         let schema: serde_json::Value =
-            serde_json::from_str(crate::schemas::SERVO_SCHEMA).expect("schema parses");
+            serde_json::from_str(&crate::schemas::servo_schema(&reference::PLATE))
+                .expect("schema parses");
         let keys: Vec<&String> = v.as_object().expect("object").keys().collect();
         let required: Vec<&str> = schema["required"]
             .as_array()
@@ -235,8 +256,28 @@ mod tests {
     /// in the source): the reference the fixed layouts must equal byte for byte.
     mod reference {
         use super::super::{Pose, TransformSource};
-        use resodrive_core::{AxisFrame, Real, SubstepFrame};
+        use resodrive_core::{AxisFrame, Channel, Real, Signals, SubstepFrame};
         use serde::Serialize;
+
+        /// The resonant plate's channels (the motor crate is not a dependency of this one):
+        /// the angle per substep and per cycle, the tip velocity per cycle.
+        pub const PLATE: Signals = Signals {
+            channels: &[
+                Channel {
+                    name: "vibrator_angle_rad",
+                    unit: "rad",
+                    description: "Vibrator rocking angle at the end of the cycle",
+                    substep: Some("Vibrator rocking angle"),
+                },
+                Channel {
+                    name: "vibrator_tip_velocity_m_s",
+                    unit: "m/s",
+                    description: "Vibrator tip velocity at the end of the cycle",
+                    substep: None,
+                },
+            ],
+            noise: Some(1),
+        };
 
         #[derive(Serialize)]
         struct ServoMessage {
@@ -289,8 +330,8 @@ mod tests {
                 normal_load_n: f.normal_load_n,
                 friction_n: f.friction_n,
                 guide_friction_n: f.guide_friction_n,
-                vibrator_angle_rad: f.vibrator_angle_rad,
-                vibrator_tip_velocity_m_s: f.vibrator_tip_velocity_m_s,
+                vibrator_angle_rad: f.channels[0],
+                vibrator_tip_velocity_m_s: f.channels[1],
             })
             .expect("serialises")
         }
@@ -318,7 +359,7 @@ mod tests {
                 normal_load_n: f.normal_load_n,
                 friction_n: f.friction_n,
                 guide_friction_n: f.guide_friction_n,
-                vibrator_angle_rad: f.vibrator_angle_rad,
+                vibrator_angle_rad: f.channels[0],
             })
             .expect("serialises")
         }
@@ -450,13 +491,13 @@ mod tests {
                 normal_load_n: next(),
                 friction_n: next(),
                 guide_friction_n: next(),
-                vibrator_angle_rad: next(),
-                vibrator_tip_velocity_m_s: next(),
+                signals: &reference::PLATE,
+                channels: [next(), next(), 0.0, 0.0],
             };
             let cycle = if k % 5 == 0 { u64::MAX - k } else { k * 977 };
             let t_s = next();
             buf.clear();
-            write_servo(&mut buf, cycle, t_s, &frame);
+            write_servo(&mut buf, &reference::PLATE, cycle, t_s, &frame);
             assert_eq!(
                 String::from_utf8_lossy(&buf),
                 String::from_utf8_lossy(&reference::servo(cycle, t_s, &frame)),
@@ -479,10 +520,10 @@ mod tests {
                 normal_load_n: next(),
                 friction_n: next(),
                 guide_friction_n: next(),
-                vibrator_angle_rad: next(),
+                channels: [next(), next(), 0.0, 0.0],
             };
             buf.clear();
-            write_substep(&mut buf, &frame);
+            write_substep(&mut buf, &reference::PLATE, &frame);
             assert_eq!(buf, reference::substep(&frame), "message {k}");
         }
     }

@@ -5,6 +5,11 @@
 //! object (nested ones too) has `properties`, each `type` is one of `boolean`, `string`,
 //! `number`, `integer`, `object` or `array` (no type lists, so a figure that can be missing
 //! is left out of its message rather than written as `null`, and is not `required`).
+//!
+//! The servo and substep schemas end with the channels of the axis' motor
+//! ([`resodrive_core::Signals`]), so each motor family's records name its own quantities.
+
+use resodrive_core::Signals;
 
 /// Schema name of `/resodrive/<axis>/servo`.
 pub const SERVO_SCHEMA_NAME: &str = "resodrive.ServoFrame";
@@ -15,8 +20,9 @@ pub const METRICS_SCHEMA_NAME: &str = "resodrive.Metrics";
 /// Schema name of `/tf`, exactly as Foxglove recognises it.
 pub const FRAME_TRANSFORMS_SCHEMA_NAME: &str = "foxglove.FrameTransforms";
 
-/// `/resodrive/<axis>/servo`: one message per servo cycle, [`resodrive_core::AxisFrame`].
-pub const SERVO_SCHEMA: &str = r#"{
+/// `/resodrive/<axis>/servo` up to its last fixed property: one message per servo cycle,
+/// [`resodrive_core::AxisFrame`]; [`servo_schema`] adds the motor's channels.
+const SERVO_HEAD: &str = r#"{
   "title": "resodrive.ServoFrame",
   "description": "One axis at the end of one servo cycle (SI units, named in each key)",
   "type": "object",
@@ -41,20 +47,19 @@ pub const SERVO_SCHEMA: &str = r#"{
     "electrode": {"type": "integer", "enum": [-1, 1], "description": "Driven electrode: +1 A (pushes to +x), -1 B (pushes to -x)"},
     "normal_load_n": {"type": "number", "description": "Mean normal load at the motor contact over the cycle [N]"},
     "friction_n": {"type": "number", "description": "Mean tip friction force on the slider over the cycle [N]"},
-    "guide_friction_n": {"type": "number", "description": "Mean guide friction force over the cycle [N]"},
-    "vibrator_angle_rad": {"type": "number", "description": "Vibrator rocking angle at the end of the cycle [rad]"},
-    "vibrator_tip_velocity_m_s": {"type": "number", "description": "Vibrator tip velocity at the end of the cycle [m/s] (the noise signal)"}
+    "guide_friction_n": {"type": "number", "description": "Mean guide friction force over the cycle [N]"}"#;
+
+/// From the end of the fixed properties to the last fixed required key of the servo schema.
+const SERVO_MIDDLE: &str = r#"
   },
   "required": ["t_s", "cycle", "command_m", "command_velocity_m_s", "position_m", "encoder_m",
     "error_m", "velocity_m_s", "command_um", "position_um", "encoder_um", "error_nm",
     "velocity_mm_s", "command_velocity_mm_s", "effort", "tone_amplitudes_n", "tone_frequencies_hz", "electrode",
-    "normal_load_n", "friction_n", "guide_friction_n", "vibrator_angle_rad",
-    "vibrator_tip_velocity_m_s"]
-}
-"#;
+    "normal_load_n", "friction_n", "guide_friction_n""#;
 
-/// `/resodrive/<axis>/substep`: decimated substeps, [`resodrive_core::SubstepFrame`].
-pub const SUBSTEP_SCHEMA: &str = r#"{
+/// `/resodrive/<axis>/substep` up to its last fixed property: decimated substeps,
+/// [`resodrive_core::SubstepFrame`]; [`substep_schema`] adds the motor's per-substep channels.
+const SUBSTEP_HEAD: &str = r#"{
   "title": "resodrive.SubstepFrame",
   "description": "One axis at the end of one integration substep (SI units, named in each key)",
   "type": "object",
@@ -66,13 +71,76 @@ pub const SUBSTEP_SCHEMA: &str = r#"{
     "drive_force_n": {"type": "number", "description": "Tangential motor force on the slider [N]"},
     "normal_load_n": {"type": "number", "description": "Normal load at the contact [N]"},
     "friction_n": {"type": "number", "description": "Tip friction force [N]"},
-    "guide_friction_n": {"type": "number", "description": "Guide friction force [N]"},
-    "vibrator_angle_rad": {"type": "number", "description": "Vibrator rocking angle [rad]"}
+    "guide_friction_n": {"type": "number", "description": "Guide friction force [N]"}"#;
+
+/// From the end of the fixed properties to the last fixed required key of the substep schema.
+const SUBSTEP_MIDDLE: &str = r#"
   },
   "required": ["t_s", "position_m", "velocity_m_s", "acceleration_m_s2", "drive_force_n",
-    "normal_load_n", "friction_n", "guide_friction_n", "vibrator_angle_rad"]
+    "normal_load_n", "friction_n", "guide_friction_n""#;
+
+/// Column the `required` list wraps before (the fixed part's lines stay as written).
+const REQUIRED_WIDTH: usize = 100;
+
+/// The schema of `/resodrive/<axis>/servo` for an axis whose motor declares `signals`: the
+/// fixed fields, then one number property per channel, described `<description> [<unit>]`
+/// (the noise signal's followed by `(the noise signal)`), every channel required.
+pub fn servo_schema(signals: &Signals) -> String {
+    let channels = signals.channels.iter().enumerate().map(|(i, c)| {
+        let noise = if signals.noise == Some(i) {
+            " (the noise signal)"
+        } else {
+            ""
+        };
+        (c.name, format!("{} [{}]{noise}", c.description, c.unit))
+    });
+    with_channels(SERVO_HEAD, SERVO_MIDDLE, channels)
 }
-"#;
+
+/// The schema of `/resodrive/<axis>/substep` for an axis whose motor declares `signals`: the
+/// fixed fields, then the channels reported per substep, described by their
+/// [`resodrive_core::Channel::substep`] text and unit.
+pub fn substep_schema(signals: &Signals) -> String {
+    let channels = signals.substep_channels().map(|(_, c)| {
+        (
+            c.name,
+            format!("{} [{}]", c.substep.unwrap_or(c.description), c.unit),
+        )
+    });
+    with_channels(SUBSTEP_HEAD, SUBSTEP_MIDDLE, channels)
+}
+
+/// `head`, a property line per `(name, description)`, `middle`, the names appended to the
+/// `required` list (wrapped before [`REQUIRED_WIDTH`] columns), and the closing brackets.
+fn with_channels(
+    head: &str,
+    middle: &str,
+    channels: impl Iterator<Item = (&'static str, String)>,
+) -> String {
+    let channels: Vec<_> = channels.collect();
+    let mut out = String::from(head);
+    for (name, description) in &channels {
+        out.push_str(&format!(
+            ",\n    \"{name}\": {{\"type\": \"number\", \"description\": {}}}",
+            serde_json::Value::from(description.as_str())
+        ));
+    }
+    out.push_str(middle);
+    let mut column = out.len() - out.rfind('\n').map_or(0, |i| i + 1);
+    for (name, _) in &channels {
+        // `, "name"` and the `,` or `]` after it.
+        let width = name.len() + 5;
+        if column + width > REQUIRED_WIDTH {
+            out.push_str(&format!(",\n    \"{name}\""));
+            column = 4 + name.len() + 2;
+        } else {
+            out.push_str(&format!(", \"{name}\""));
+            column += width - 1;
+        }
+    }
+    out.push_str("]\n}\n");
+    out
+}
 
 /// Which document `/resodrive/metrics` carries, so that its schema names every field.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -309,14 +377,94 @@ pub const FRAME_TRANSFORMS_SCHEMA: &str = r#"{
 #[cfg(test)]
 mod tests {
     use super::*;
+    use resodrive_core::Channel;
+
+    /// Two channels, the second the noise signal and reported per cycle only.
+    const TWO: Signals = Signals {
+        channels: &[
+            Channel {
+                name: "element_position_m",
+                unit: "m",
+                description: "Element position at the end of the cycle",
+                substep: Some("Element position"),
+            },
+            Channel {
+                name: "a_rather_long_channel_name_velocity_m_s",
+                unit: "m/s",
+                description: "A velocity, mean over the cycle",
+                substep: None,
+            },
+        ],
+        noise: Some(1),
+    };
+
+    /// Each channel is a required number property with its unit in the description; only
+    /// the per-substep ones are in the substep schema; the `required` list wraps.
+    #[test]
+    fn the_motor_channels_close_the_servo_and_substep_schemas() {
+        let servo: serde_json::Value = serde_json::from_str(&servo_schema(&TWO)).expect("json");
+        let substep: serde_json::Value = serde_json::from_str(&substep_schema(&TWO)).expect("json");
+        let p = &servo["properties"];
+        assert_eq!(p["element_position_m"]["type"], "number");
+        assert_eq!(
+            p["element_position_m"]["description"],
+            "Element position at the end of the cycle [m]"
+        );
+        assert_eq!(
+            p["a_rather_long_channel_name_velocity_m_s"]["description"],
+            "A velocity, mean over the cycle [m/s] (the noise signal)"
+        );
+        assert_eq!(
+            substep["properties"]["element_position_m"]["description"],
+            "Element position [m]"
+        );
+        assert!(substep["properties"]["a_rather_long_channel_name_velocity_m_s"].is_null());
+        let required = |v: &serde_json::Value| -> Vec<String> {
+            v["required"]
+                .as_array()
+                .expect("array")
+                .iter()
+                .map(|k| k.as_str().expect("str").to_owned())
+                .collect()
+        };
+        let servo_required = required(&servo);
+        assert_eq!(
+            servo_required[servo_required.len() - 2..],
+            [
+                "element_position_m",
+                "a_rather_long_channel_name_velocity_m_s"
+            ]
+        );
+        assert_eq!(
+            required(&substep).last().map(String::as_str),
+            Some("element_position_m")
+        );
+        let bare: serde_json::Value =
+            serde_json::from_str(&servo_schema(&Signals::NONE)).expect("json");
+        assert_eq!(
+            required(&bare).last().map(String::as_str),
+            Some("guide_friction_n")
+        );
+        for text in [servo_schema(&TWO), substep_schema(&TWO)] {
+            let required = &text[text.find("\"required\"").expect("required")..];
+            assert!(
+                required.lines().all(|l| l.len() <= 110),
+                "the required list wraps: {required}"
+            );
+        }
+    }
 
     #[test]
     fn schemas_are_json_with_their_names_as_title() {
         let run = metrics_schema(MetricsKind::Run, &["x", "y"]);
         let serve = metrics_schema(MetricsKind::Serve, &["x"]);
+        let servo = servo_schema(&TWO);
+        let substep = substep_schema(&TWO);
+        let bare = servo_schema(&Signals::NONE);
         for (name, schema) in [
-            (SERVO_SCHEMA_NAME, SERVO_SCHEMA),
-            (SUBSTEP_SCHEMA_NAME, SUBSTEP_SCHEMA),
+            (SERVO_SCHEMA_NAME, servo.as_str()),
+            (SUBSTEP_SCHEMA_NAME, substep.as_str()),
+            (SERVO_SCHEMA_NAME, bare.as_str()),
             (METRICS_SCHEMA_NAME, run.as_str()),
             (METRICS_SCHEMA_NAME, serve.as_str()),
             (FRAME_TRANSFORMS_SCHEMA_NAME, FRAME_TRANSFORMS_SCHEMA),

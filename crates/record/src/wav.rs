@@ -57,8 +57,8 @@ pub struct WavReport {
     pub duration_s: Real,
 }
 
-/// Collects the vibrator noise signal ([`AxisFrame::vibrator_tip_velocity_m_s`], once per servo
-/// cycle) and, at [`WavSink::finish`], writes it resampled to 48 kHz as mono 16-bit PCM.
+/// Collects the motor's noise signal ([`AxisFrame::noise_m_s`], the vibrator tip velocity for
+/// the resonant plate; once per servo cycle) and, at [`WavSink::finish`], writes it resampled to 48 kHz as mono 16-bit PCM.
 /// The gain is known before the file is opened ([`WavSink::gain_full_scale_per_m_s`]), so the
 /// caller can put it in the file name.
 pub struct WavSink {
@@ -380,13 +380,13 @@ fn write_spool_header(
     out.write_all(&data_len.to_le_bytes())
 }
 
-/// The sample [`WavSink`] records for one servo cycle: the chosen axis' tip velocity or the
-/// sum over all axes [m/s], 0 when not finite.
+/// The sample [`WavSink`] records for one servo cycle: the chosen axis' noise signal or the
+/// sum over all axes [m/s] (an axis whose motor declares none adds 0), 0 when not finite.
 #[inline]
 fn mix(axis: Option<usize>, axes: &[AxisFrame]) -> Real {
     let v = match axis {
-        Some(axis) => axes.get(axis).map_or(0.0, |f| f.vibrator_tip_velocity_m_s),
-        None => axes.iter().map(|f| f.vibrator_tip_velocity_m_s).sum(),
+        Some(axis) => axes.get(axis).map_or(0.0, AxisFrame::noise_m_s),
+        None => axes.iter().map(AxisFrame::noise_m_s).sum(),
     };
     if v.is_finite() { v } else { 0.0 }
 }
@@ -488,6 +488,7 @@ fn wav_comment(config: &WavConfig, gain: Real) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use resodrive_core::{Channel, Signals};
     use std::f64::consts::TAU;
 
     #[test]
@@ -512,6 +513,17 @@ mod tests {
         assert_eq!(auto_gain(0.0), 1.0);
     }
 
+    /// One channel, the noise signal.
+    const NOISE: Signals = Signals {
+        channels: &[Channel {
+            name: "tip_velocity_m_s",
+            unit: "m/s",
+            description: "Tip velocity",
+            substep: None,
+        }],
+        noise: Some(0),
+    };
+
     /// A tip velocity with a tone, a step and a non-finite sample.
     fn frames(n: usize) -> Vec<[AxisFrame; 2]> {
         (0..n)
@@ -520,11 +532,13 @@ mod tests {
                 let v = 1e-4 * (TAU * 440.0 * t).sin() + if k > n / 2 { 3e-5 } else { 0.0 };
                 [
                     AxisFrame {
-                        vibrator_tip_velocity_m_s: if k == 7 { Real::NAN } else { v },
+                        signals: &NOISE,
+                        channels: [if k == 7 { Real::NAN } else { v }, 0.0, 0.0, 0.0],
                         ..Default::default()
                     },
                     AxisFrame {
-                        vibrator_tip_velocity_m_s: 0.5 * v,
+                        signals: &NOISE,
+                        channels: [0.5 * v, 0.0, 0.0, 0.0],
                         ..Default::default()
                     },
                 ]

@@ -372,8 +372,8 @@ impl Engine {
                 normal_load_n: out.normal_load_n,
                 friction_n: out.friction_n,
                 guide_friction_n: out.guide_friction_n,
-                vibrator_angle_rad: out.vibrator_angle_rad,
-                vibrator_tip_velocity_m_s: out.vibrator_tip_velocity_m_s,
+                signals: axis.motor.signals(),
+                channels: out.channels,
             };
         }
         self.cycle += 1;

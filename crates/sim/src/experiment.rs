@@ -73,8 +73,9 @@ pub struct AxisSeries {
     pub velocity_m_s: Vec<Real>,
     /// Effort held during the cycle.
     pub effort: Vec<Real>,
-    /// Vibrator tip velocity, cycle mean [m/s] (the noise signal).
-    pub vibrator_tip_velocity_m_s: Vec<Real>,
+    /// The motor's noise signal [m/s] ([`AxisFrame::noise_m_s`]; the vibrator tip velocity,
+    /// cycle mean, for the resonant plate).
+    pub noise_m_s: Vec<Real>,
 }
 
 impl AxisSeries {
@@ -86,7 +87,7 @@ impl AxisSeries {
             position_m: Vec::with_capacity(n),
             velocity_m_s: Vec::with_capacity(n),
             effort: Vec::with_capacity(n),
-            vibrator_tip_velocity_m_s: Vec::with_capacity(n),
+            noise_m_s: Vec::with_capacity(n),
         }
     }
 
@@ -97,8 +98,7 @@ impl AxisSeries {
         self.position_m.push(f.position_m);
         self.velocity_m_s.push(f.velocity_m_s);
         self.effort.push(f.effort);
-        self.vibrator_tip_velocity_m_s
-            .push(f.vibrator_tip_velocity_m_s);
+        self.noise_m_s.push(f.noise_m_s());
     }
 }
 
@@ -178,7 +178,7 @@ impl AxisMetrics {
         self.slope.push(f.position_m);
         self.ripple.push(f.position_m);
         self.stick_slip.push(f.velocity_m_s);
-        self.noise.push(f.vibrator_tip_velocity_m_s);
+        self.noise.push(f.noise_m_s());
     }
 
     fn summary(&self, servo_rate_hz: Real) -> AxisSummary {

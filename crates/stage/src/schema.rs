@@ -2,7 +2,7 @@
 
 use crate::encoder::EncoderConfig;
 use resodrive_control::Controller;
-use resodrive_core::{ParamError, Real, ServoClock, Validate};
+use resodrive_core::{ParamError, Real, ServoClock, Validate, WaveformTraits};
 use resodrive_drive::DriveScheme;
 use resodrive_friction::FrictionLaw;
 use resodrive_motor::MotorModel;
@@ -446,17 +446,12 @@ impl AxisConfig {
         ParamError::non_negative("guide_preload_n", self.guide_preload_n)?;
         self.motor.validate(clock).map_err(|e| e.within("motor"))?;
         self.drive.validate(clock).map_err(|e| e.within("drive"))?;
-        let shape = self.drive.shape();
-        if let Some(e) =
-            resodrive_motor::shape_mismatch(&*self.motor, &shape, self.drive.typetag_name())
+        let traits = WaveformTraits {
+            shape: self.drive.shape(),
+            both_electrodes: self.drive.drives_both_electrodes(),
+        };
+        if let Some(e) = resodrive_motor::mismatch(&*self.motor, &traits, self.drive.typetag_name())
         {
-            return Err(e);
-        }
-        if let Some(e) = resodrive_motor::electrode_mismatch(
-            &*self.motor,
-            self.drive.drives_both_electrodes(),
-            self.drive.typetag_name(),
-        ) {
             return Err(e);
         }
         let carrier = self.drive.max_frequency_hz(clock);

@@ -257,12 +257,12 @@ impl CaseSink {
         if case.records.contains(&RecordKind::Csv) {
             let path = dir.join(format!("{}.csv", case.id));
             let partial = dir.join(format!("{}.csv.partial", case.id));
-            let names: Vec<&str> = case
+            let names: Vec<_> = case
                 .stage
                 .config
                 .axes
                 .iter()
-                .map(|a| a.name.as_str())
+                .map(|a| (a.name.as_str(), a.motor.signals()))
                 .collect();
             let opened = File::create(&partial)
                 .map_err(RecordError::from)

@@ -1,9 +1,11 @@
 //! The `inertia_stack` motor: a piezo stack, a friction element on it, and the slider the
 //! element carries by friction.
 
-use resodrive_core::{AxisState, ParamError, Real, ServoClock, SubstepFrame, Waveform};
+use resodrive_core::{
+    AxisState, Channel, ParamError, Real, ServoClock, Signals, SubstepFrame, Waveform,
+};
 use resodrive_friction::{ContactInput, FrictionLaw};
-use resodrive_motor::{Contacts, CycleInput, CycleOutput, Figure, MotorModel, SubstepProbe};
+use resodrive_motor::{Contacts, Cycle, CycleInput, CycleOutput, Figure, MotorModel};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
@@ -103,6 +105,29 @@ pub struct StackSubstep {
 }
 
 impl InertiaStack {
+    /// The stack's channels ([`MotorModel::signals`]): the friction element's velocity (slot
+    /// 0), its noise signal (the element is what makes an inertia drive audible), and its
+    /// position, the stack extension x_e (slot 1).
+    pub const SIGNALS: &'static Signals = &Signals {
+        channels: &[
+            Channel {
+                name: "element_velocity_m_s",
+                unit: "m/s",
+                description: "Friction element velocity, mean over the cycle",
+                substep: Some("Friction element velocity at the end of the substep"),
+            },
+            Channel {
+                name: "element_position_m",
+                unit: "m",
+                description: "Friction element position (stack extension) at the end of the cycle",
+                substep: Some(
+                    "Friction element position (stack extension) at the end of the substep",
+                ),
+            },
+        ],
+        noise: Some(0),
+    };
+
     /// A stack of stiffness `k` [N/m] and free stroke `free_stroke_m` [m] with element mass
     /// [kg], damping ratio and preload [N].
     pub fn new(
@@ -283,8 +308,7 @@ impl InertiaStack {
             guide_friction_n: sum_guide * inv,
             // The stack pushes the element with F_e and its housing (on the parent) with −F_e.
             reaction_force_n: -sum_stack * inv,
-            vibrator_angle_rad: 0.0,
-            vibrator_tip_velocity_m_s: sum_ve * inv,
+            channels: [sum_ve * inv, st.element_position_m, 0.0, 0.0],
         }
     }
 }
@@ -293,16 +317,15 @@ resodrive_core::register_plugin_schema!("motor", "inertia_stack", InertiaStack);
 
 #[typetag::serde(name = "inertia_stack")]
 impl MotorModel for InertiaStack {
-    /// Integrates element and slider; `vibrator_tip_velocity_m_s` reports the element's mean
-    /// velocity over the cycle (the friction element is what makes an inertia drive audible).
-    fn integrate_cycle(
-        &mut self,
-        input: &CycleInput,
-        waveform: &Waveform,
-        state: &mut AxisState,
-        contacts: Contacts<'_>,
-        probe: &mut dyn SubstepProbe,
-    ) -> CycleOutput {
+    /// Integrates element and slider.
+    fn integrate(&mut self, cycle: Cycle<'_>) -> CycleOutput {
+        let Cycle {
+            input,
+            waveform,
+            state,
+            contacts,
+            probe,
+        } = cycle;
         if !probe.wants_substeps() {
             return self.integrate_cycle_with(input, waveform, state, contacts, |_| {});
         }
@@ -319,10 +342,14 @@ impl MotorModel for InertiaStack {
                 normal_load_n: preload,
                 friction_n: s.friction_n,
                 guide_friction_n: s.guide_friction_n,
-                vibrator_angle_rad: 0.0,
+                channels: [s.element_velocity_m_s, s.element_position_m, 0.0, 0.0],
             });
             v_prev = s.slider.velocity_m_s;
         })
+    }
+
+    fn signals(&self) -> &'static Signals {
+        Self::SIGNALS
     }
 
     /// Half the blocked force F_b/2 [N]: the amplitude of the stack-force swing when the

@@ -348,8 +348,8 @@ fn output_bits(o: &CycleOutput) -> [u64; 7] {
         o.friction_n,
         o.guide_friction_n,
         o.reaction_force_n,
-        o.vibrator_angle_rad,
-        o.vibrator_tip_velocity_m_s,
+        o.channels[0],
+        o.channels[1],
     ]
     .map(Real::to_bits)
 }
@@ -495,7 +495,7 @@ fn compare(c: &Case) -> Result<Worst, String> {
             )?;
             let dtheta = (angle_fast - angle_ref).abs();
             cycle_dtheta = cycle_dtheta.max(dtheta);
-            (angle_fast, angle_ref) = (a.vibrator_angle_rad, b.vibrator_angle_rad);
+            (angle_fast, angle_ref) = (a.channels[0], b.channels[0]);
             check(
                 "normal load",
                 j,
@@ -562,8 +562,8 @@ fn compare(c: &Case) -> Result<Worst, String> {
             check(
                 "rocking angle",
                 j,
-                a.vibrator_angle_rad,
-                b.vibrator_angle_rad,
+                a.channels[0],
+                b.channels[0],
                 ANGLE_REL * scale_angle,
                 &mut worst.angle,
             )?;
@@ -605,8 +605,8 @@ fn compare(c: &Case) -> Result<Worst, String> {
         check(
             "end angle",
             n,
-            o_fast.vibrator_angle_rad,
-            o_ref.vibrator_angle_rad,
+            o_fast.channels[0],
+            o_ref.channels[0],
             ANGLE_REL * scale_angle,
             &mut worst.angle,
         )?;
@@ -614,8 +614,8 @@ fn compare(c: &Case) -> Result<Worst, String> {
         check(
             "tip velocity",
             n,
-            o_fast.vibrator_tip_velocity_m_s,
-            o_ref.vibrator_tip_velocity_m_s,
+            o_fast.channels[1],
+            o_ref.channels[1],
             ANGLE_REL * scale_angle / period * 0.5 * fast.vibrator_length_m,
             &mut worst.tip_velocity,
         )?;
@@ -980,9 +980,9 @@ fn rocking_load_follows_the_held_tilt() {
                         f.normal_load_n
                     );
                     assert!(
-                        (f.vibrator_angle_rad - theta(start + h)).abs() <= 1e-9 * theta_s.abs(),
+                        (f.channels[0] - theta(start + h)).abs() <= 1e-9 * theta_s.abs(),
                         "{what} {setting:?}: θ {} against {}",
-                        f.vibrator_angle_rad,
+                        f.channels[0],
                         theta(start + h)
                     );
                 }

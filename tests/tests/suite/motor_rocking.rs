@@ -22,9 +22,7 @@ fn free_decay(zeta: Real) -> (Vec<Real>, Real) {
     }
     let period = rig.clock.servo_period_s();
     // 0.4 s: ≈ 26 periods of the 65.8 Hz mode.
-    let angles = (0..8000)
-        .map(|_| rig.cycle(&silent).vibrator_angle_rad)
-        .collect();
+    let angles = (0..8000).map(|_| rig.cycle(&silent).channels[0]).collect();
     (angles, period)
 }
 
@@ -100,8 +98,8 @@ fn tip_velocity_integrates_to_the_angle() {
             Waveform::silent()
         };
         let out = rig.cycle(&w);
-        integral += out.vibrator_tip_velocity_m_s * rig.clock.servo_period_s() * 2.0 / 0.025;
-        angle = out.vibrator_angle_rad;
+        integral += out.channels[1] * rig.clock.servo_period_s() * 2.0 / 0.025;
+        angle = out.channels[0];
     }
     assert!(angle != 0.0);
     assert!(

@@ -1,6 +1,6 @@
 //! A drive scheme and a motor that cannot work together are refused at load: a drive
 //! declares the shape of its waveform (`DriveScheme::shape`), a motor says which shapes it
-//! reads (`MotorModel::accepts`), and stage validation refuses a pair that does not fit
+//! reads (`MotorModel::accepts`, given the drive's `WaveformTraits`), and stage validation refuses a pair that does not fit
 //! with exit status 2, naming both plugins and the key path.
 //!
 //! By physics: the resonant plate's tones drive resonant modes whose response is the sine
@@ -11,7 +11,9 @@
 
 use crate::common;
 use crate::inertia_support::stage_open_loop;
-use resodrive::core::{AxisState, Electrode, ModeDirection, Real, Tone, WaveShape, Waveform};
+use resodrive::core::{
+    AxisState, Electrode, ModeDirection, Real, Tone, WaveShape, Waveform, WaveformTraits,
+};
 use resodrive::drive::DriveScheme;
 use resodrive::motor::{Contacts, CycleInput, MotorModel, ResonantPlate, TravelLimits};
 use resodrive::plugins::inertia_drive::Sawtooth;
@@ -75,10 +77,19 @@ fn the_plate_reads_sines_only_and_the_stack_every_shape() {
     resodrive::link_plugins();
     let plate = ResonantPlate::default();
     let saw = WaveShape::Sawtooth { rise_fraction: 0.9 };
-    assert!(plate.accepts(&WaveShape::Sine));
-    assert!(!plate.accepts(&saw));
+    let one = |shape| WaveformTraits {
+        shape,
+        both_electrodes: false,
+    };
+    let both = |shape| WaveformTraits {
+        shape,
+        both_electrodes: true,
+    };
+    assert!(plate.accepts(&one(WaveShape::Sine)) && plate.accepts(&both(WaveShape::Sine)));
+    assert!(!plate.accepts(&one(saw)));
     let stack = stage_open_loop(2000.0).motor;
-    assert!(stack.accepts(&WaveShape::Sine) && stack.accepts(&saw));
+    assert!(stack.accepts(&one(WaveShape::Sine)) && stack.accepts(&one(saw)));
+    assert!(!stack.accepts(&both(WaveShape::Sine)));
     assert_eq!(Sawtooth::new(2000.0, 0.9).shape(), saw);
 }
 
@@ -130,7 +141,7 @@ fn drive_stack(shape: WaveShape, cycles: u64) -> (Real, Real) {
             },
             &mut (),
         );
-        element += out.vibrator_tip_velocity_m_s.abs();
+        element += out.channels[0].abs();
     }
     (state.position_m, element / cycles as Real)
 }

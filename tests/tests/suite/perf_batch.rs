@@ -34,11 +34,7 @@ fn assert_same(a: &RunOutcome, b: &RunOutcome, what: &str) {
             ("position", &sa.position_m, &sb.position_m),
             ("velocity", &sa.velocity_m_s, &sb.velocity_m_s),
             ("effort", &sa.effort, &sb.effort),
-            (
-                "noise",
-                &sa.vibrator_tip_velocity_m_s,
-                &sb.vibrator_tip_velocity_m_s,
-            ),
+            ("noise", &sa.noise_m_s, &sb.noise_m_s),
         ] {
             let ba: Vec<u64> = xa.iter().map(|x| x.to_bits()).collect();
             let bb: Vec<u64> = xb.iter().map(|x| x.to_bits()).collect();

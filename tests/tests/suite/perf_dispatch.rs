@@ -28,8 +28,8 @@ fn bits(o: &CycleOutput) -> [u64; 7] {
         o.friction_n.to_bits(),
         o.guide_friction_n.to_bits(),
         o.reaction_force_n.to_bits(),
-        o.vibrator_angle_rad.to_bits(),
-        o.vibrator_tip_velocity_m_s.to_bits(),
+        o.channels[0].to_bits(),
+        o.channels[1].to_bits(),
     ]
 }
 

@@ -135,10 +135,7 @@ fn every_plugin_runs_100_servo_cycles_without_nan() {
             ("position_m", &series.position_m),
             ("velocity_m_s", &series.velocity_m_s),
             ("effort", &series.effort),
-            (
-                "vibrator_tip_velocity_m_s",
-                &series.vibrator_tip_velocity_m_s,
-            ),
+            ("noise_m_s", &series.noise_m_s),
         ] {
             if let Some(k) = values.iter().position(|v| !v.is_finite()) {
                 panic!("axis {name}: {what} is {} at cycle {k}", values[k]);

@@ -9,7 +9,7 @@ use resodrive::core::MAX_TONES;
 use resodrive::record::{CsvConfig, CsvSink};
 
 fn write(cycles: u64, config: &CsvConfig) -> String {
-    let mut sink = CsvSink::new(Vec::new(), &["x", "y"], config).expect("csv");
+    let mut sink = CsvSink::new(Vec::new(), &XY_AXES, config).expect("csv");
     drive(&mut sink, cycles, 2);
     assert_eq!(sink.rows(), cycles.div_ceil(u64::from(config.every)));
     String::from_utf8(sink.finish().expect("csv closes")).expect("UTF-8")
@@ -19,7 +19,7 @@ fn write(cycles: u64, config: &CsvConfig) -> String {
 fn header_names_every_column_with_its_unit_and_axis() {
     let text = write(1, &CsvConfig::default());
     let header: Vec<&str> = text.lines().next().expect("header").split(',').collect();
-    let per_axis = 7 + 2 * MAX_TONES + 6;
+    let per_axis = 7 + 2 * MAX_TONES + 4 + SIGNALS.channels.len();
     assert_eq!(header.len(), 1 + 2 * per_axis);
     assert_eq!(header[0], "t_s");
     for axis in ["x", "y"] {
@@ -61,7 +61,7 @@ fn rows_read_back_exactly_and_decimate() {
             assert_eq!(num(&format!("{p}.friction_n")), f.friction_n);
             assert_eq!(
                 num(&format!("{p}.vibrator_tip_velocity_m_s")),
-                f.vibrator_tip_velocity_m_s
+                f.channels[1]
             );
             assert_eq!(num(&format!("{p}.electrode")), f.waveform.electrode.sign());
             assert_eq!(
@@ -82,7 +82,7 @@ fn rows_read_back_exactly_and_decimate() {
 fn zero_decimation_is_refused() {
     let err = CsvSink::new(
         Vec::new(),
-        &["x"],
+        &XY_AXES[..1],
         &CsvConfig {
             every: 0,
             ..CsvConfig::default()

@@ -8,7 +8,7 @@ use resodrive::core::TraceSink;
 use resodrive::record::{CsvConfig, CsvSink, McapConfig, WavConfig, WavGain, WavSink};
 
 fn csv_bytes(cycles: u64, position_shift_m: f64) -> Vec<u8> {
-    let mut sink = CsvSink::new(Vec::new(), &["x", "y"], &CsvConfig::default()).expect("csv");
+    let mut sink = CsvSink::new(Vec::new(), &XY_AXES, &CsvConfig::default()).expect("csv");
     for cycle in 0..cycles {
         let mut frames = [frame(cycle, 0), frame(cycle, 1)];
         frames[0].position_m += position_shift_m;

@@ -255,7 +255,7 @@ fn servo_messages_carry_the_frames_at_simulated_time() {
                 assert_eq!(number_after(text, "{", "friction_n"), f.friction_n);
                 assert_eq!(
                     number_after(text, "{", "vibrator_tip_velocity_m_s"),
-                    f.vibrator_tip_velocity_m_s
+                    f.channels[1]
                 );
                 let tones = v["tone_frequencies_hz"].as_array().expect("tone array");
                 assert_eq!(tones.len(), f.waveform.tones().len());

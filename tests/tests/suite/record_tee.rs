@@ -65,7 +65,7 @@ fn mcap_csv_and_wav_record_together() {
         &McapConfig::default(),
     )
     .expect("mcap");
-    let csv = CsvSink::new(Vec::new(), &["x", "y"], &CsvConfig::default()).expect("csv");
+    let csv = CsvSink::new(Vec::new(), &XY_AXES, &CsvConfig::default()).expect("csv");
     let wav = WavSink::new(&WavConfig {
         servo_rate_hz: 1.0 / SERVO_PERIOD_S,
         gain: Default::default(),

@@ -443,8 +443,10 @@ fn foxglove_layout_plots_fields_the_recorder_writes() {
     let configured: Vec<String> = config.keys().cloned().collect();
     assert_eq!(placed, configured, "every configured panel is placed, once");
 
-    let schema: serde_json::Value =
-        serde_json::from_str(resodrive::record::schemas::SERVO_SCHEMA).expect("servo schema");
+    let schema: serde_json::Value = serde_json::from_str(
+        &resodrive::record::schemas::servo_schema(resodrive::motor::ResonantPlate::SIGNALS),
+    )
+    .expect("servo schema");
     let fields = schema["properties"].as_object().expect("schema properties");
     let mut plotted = Vec::new();
     for (id, panel) in config {

@@ -50,6 +50,7 @@ fn a_websocket_client_receives_the_servo_and_tf_messages_of_a_gcs_move() {
         .collect();
     topics.sort_unstable();
     assert_eq!(topics, ["/resodrive/x/servo", "/resodrive/y/servo", "/tf"]);
+    let servo_schema = schemas::servo_schema(resodrive::motor::ResonantPlate::SIGNALS);
     for c in channels {
         let (name, text) = if c["topic"] == "/tf" {
             (
@@ -57,7 +58,7 @@ fn a_websocket_client_receives_the_servo_and_tf_messages_of_a_gcs_move() {
                 schemas::FRAME_TRANSFORMS_SCHEMA,
             )
         } else {
-            (schemas::SERVO_SCHEMA_NAME, schemas::SERVO_SCHEMA)
+            (schemas::SERVO_SCHEMA_NAME, servo_schema.as_str())
         };
         assert_eq!(c["encoding"], "json", "{c}");
         assert_eq!(c["schemaEncoding"], "jsonschema", "{c}");
@@ -74,7 +75,7 @@ fn a_websocket_client_receives_the_servo_and_tf_messages_of_a_gcs_move() {
         v => v.as_float().expect("servo_rate_hz"),
     };
     let every = (servo_rate_hz / LIVE_RATE_HZ).round() as u64;
-    let schema: Value = serde_json::from_str(schemas::SERVO_SCHEMA).unwrap();
+    let schema: Value = serde_json::from_str(&servo_schema).unwrap();
     let mut fields: Vec<&String> = schema["properties"].as_object().unwrap().keys().collect();
     fields.sort_unstable();
     let received = &report["received"];

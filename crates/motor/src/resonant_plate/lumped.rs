@@ -11,12 +11,14 @@
 //! `motor_reference` property test), and the held runs equal the substep path bit for bit
 //! (`perf_dispatch` test). docs/performance.md has the figures.
 
-use super::{AveragedTangential, NormalLoad, PlateState, ResonantPlate, Sums, friction_variation};
+use super::{
+    AveragedTangential, NormalLoad, PlateState, ResonantPlate, Run, Sums, friction_variation,
+};
 use crate::lanes;
-use crate::modes::GridReading;
+use crate::modes::{GridOut, GridReading};
 use crate::rocking::RockingState;
 use crate::texture::TextureCursor;
-use crate::{CycleInput, Slider, SliderStep, SubstepProbe};
+use crate::{Slider, SliderStep};
 use resodrive_core::{AxisState, Real, SubstepFrame};
 use resodrive_friction::FrictionLaw;
 use std::f64::consts::FRAC_1_PI;
@@ -85,33 +87,17 @@ fn frame(
         normal_load_n: load,
         friction_n: step.friction_n,
         guide_friction_n: step.guide_friction_n,
-        vibrator_angle_rad: rocking.angle_rad,
+        channels: ResonantPlate::substep_channels(rocking.angle_rad),
     }
 }
 
 impl ResonantPlate {
-    /// [`Self::cycle_lumped_body`] compiled for AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn cycle_lumped_fma<
-        D: FrictionLaw + ?Sized,
-        G: FrictionLaw + ?Sized,
-        const WANT: bool,
-        const PLAIN: bool,
-    >(
-        &mut self,
-        input: &CycleInput,
-        state: &mut AxisState,
-        drive: &mut D,
-        guide: &mut G,
-        probe: &mut dyn SubstepProbe,
-    ) -> Sums {
-        self.cycle_lumped_body::<D, G, WANT, PLAIN>(input, state, drive, guide, probe)
-    }
-
-    /// Without x86-64 there is no AVX2/FMA build; [`has_avx2_fma`] is false and this is
-    /// never called.
-    #[cfg(not(target_arch = "x86_64"))]
+    /// [`Self::cycle_lumped_body`] compiled for AVX2 and FMA. Without x86-64 there is no
+    /// such build; [`has_avx2_fma`] is false there and this is never called.
+    ///
+    /// # Safety
+    /// On x86-64 the CPU must have AVX2 and FMA ([`has_avx2_fma`]).
+    #[cfg_attr(target_arch = "x86_64", target_feature(enable = "avx2,fma"))]
     #[allow(unsafe_code)]
     pub(super) unsafe fn cycle_lumped_fma<
         D: FrictionLaw + ?Sized,
@@ -120,13 +106,9 @@ impl ResonantPlate {
         const PLAIN: bool,
     >(
         &mut self,
-        input: &CycleInput,
-        state: &mut AxisState,
-        drive: &mut D,
-        guide: &mut G,
-        probe: &mut dyn SubstepProbe,
+        run: Run<'_, D, G>,
     ) -> Sums {
-        self.cycle_lumped_body::<D, G, WANT, PLAIN>(input, state, drive, guide, probe)
+        self.cycle_lumped_body::<D, G, WANT, PLAIN>(run)
     }
 
     /// The lumped cycle; `PLAIN`: no texture, no scatter, no direction asymmetry.
@@ -138,12 +120,16 @@ impl ResonantPlate {
         const PLAIN: bool,
     >(
         &mut self,
-        input: &CycleInput,
-        state: &mut AxisState,
-        drive: &mut D,
-        guide: &mut G,
-        probe: &mut dyn SubstepProbe,
+        run: Run<'_, D, G>,
     ) -> Sums {
+        let Run {
+            input,
+            state,
+            drive,
+            guide,
+            probe,
+            ..
+        } = run;
         let n = input.clock.substeps as usize;
         let h = input.clock.substep_s();
         let t0 = input.clock.cycle_start_s(input.cycle);
@@ -193,7 +179,14 @@ impl ResonantPlate {
             NormalLoad::Averaged => GridReading::Envelopes,
             _ => GridReading::Instant,
         };
-        modes.grid_sums(grid_reading, force, wb, normal);
+        modes.grid_sums(
+            grid_reading,
+            GridOut {
+                wa: force,
+                wb,
+                wy: normal,
+            },
+        );
         let (force, wb, normal) = (&mut force[..n], &wb[..n], &mut normal[..n]);
         match reading {
             // The tangential motion's carrier mean over the f1 push window, Re(X Ȳ)/(π|Y|),

@@ -80,9 +80,12 @@ use crate::contact::{NormalContact, TipBody};
 use crate::modes::{ModeBank, Modes};
 use crate::rocking::{RockingCycle, RockingState, RockingZoh};
 use crate::texture::Texture;
-use crate::{Contacts, CycleInput, CycleOutput, Figure, MotorModel, SubstepProbe};
+use crate::{Contacts, Cycle, CycleInput, CycleOutput, Figure, MotorModel, SubstepProbe};
 use lumped::LumpedGrid;
-use resodrive_core::{AxisState, Electrode, ParamError, Real, ServoClock, WaveShape, Waveform};
+use resodrive_core::{
+    AxisState, Channel, ChannelValues, Electrode, ParamError, Real, ServoClock, Signals, WaveShape,
+    Waveform, WaveformTraits,
+};
 use resodrive_friction::{Coulomb, FrictionLaw, LuGre, Stribeck};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -382,7 +385,61 @@ fn friction_variation(level: Real, dir: Real, asym: Real) -> Real {
     level * a
 }
 
+/// One cycle's arguments on their way from [`ResonantPlate::integrate_cycle_with`] to the
+/// loop the kernel table picks, generic over the two laws (concrete after the dispatch in
+/// `integrate_cycle`, `dyn FrictionLaw` otherwise).
+struct Run<'a, D: FrictionLaw + ?Sized, G: FrictionLaw + ?Sized> {
+    /// The held load.
+    input: &'a CycleInput,
+    /// The held waveform.
+    waveform: &'a Waveform,
+    /// The slider, advanced.
+    state: &'a mut AxisState,
+    /// Drive-contact law.
+    drive: &'a mut D,
+    /// Guide law.
+    guide: &'a mut G,
+    /// Receives substep frames when it wants them.
+    probe: &'a mut dyn SubstepProbe,
+}
+
 impl ResonantPlate {
+    /// The plate's channels ([`MotorModel::signals`]): `vibrator_angle_rad` (slot 0), the
+    /// rocking angle θ [rad], and `vibrator_tip_velocity_m_s` (slot 1), the cycle mean of
+    /// the tip velocity θ̇·l/2 [m/s], its noise signal. Names and descriptions are the
+    /// records' keys and schema texts as they have always been, so existing files compare.
+    pub const SIGNALS: &'static Signals = &Signals {
+        channels: &[
+            Channel {
+                name: "vibrator_angle_rad",
+                unit: "rad",
+                description: "Vibrator rocking angle at the end of the cycle",
+                substep: Some("Vibrator rocking angle"),
+            },
+            Channel {
+                name: "vibrator_tip_velocity_m_s",
+                unit: "m/s",
+                description: "Vibrator tip velocity at the end of the cycle",
+                substep: None,
+            },
+        ],
+        noise: Some(1),
+    };
+
+    /// The per-cycle channel values: rocking angle `angle_rad` at the cycle end [rad] and
+    /// the cycle-mean tip velocity `tip_velocity_m_s` [m/s].
+    #[inline(always)]
+    fn cycle_channels(angle_rad: Real, tip_velocity_m_s: Real) -> ChannelValues {
+        [angle_rad, tip_velocity_m_s, 0.0, 0.0]
+    }
+
+    /// The per-substep channel values: the rocking angle `angle_rad` [rad] (the tip velocity
+    /// is reported per cycle only).
+    #[inline(always)]
+    fn substep_channels(angle_rad: Real) -> ChannelValues {
+        [angle_rad, 0.0, 0.0, 0.0]
+    }
+
     /// Moment of inertia about the instantaneous centre I_IC = m_v(l² + w²)/12 + m_v d²
     /// [kg m²] (MODEL.md §3, plate; ≈ 1.86e-6 with Table I).
     pub fn moment_of_inertia_kg_m2(&self) -> Real {
@@ -548,7 +605,15 @@ impl ResonantPlate {
             .modes
             .begin_cycle(waveform, &self.modes, t0, h, period, offset);
         let angle_start = self.state.rocking.angle_rad;
-        let sums = self.run_kernel(input, waveform, state, drive, guide, probe);
+        let run = Run {
+            input,
+            waveform,
+            state,
+            drive,
+            guide,
+            probe,
+        };
+        let sums = self.run_kernel(run);
         let inv_n = 1.0 / n as Real;
         let angle_end = self.state.rocking.angle_rad;
         CycleOutput {
@@ -557,11 +622,11 @@ impl ResonantPlate {
             friction_n: sums.friction * inv_n,
             guide_friction_n: sums.guide * inv_n,
             reaction_force_n: -sums.tip_force * inv_n,
-            vibrator_angle_rad: angle_end,
             // Cycle mean of θ̇·l/2 is exactly Δθ/T·l/2.
-            vibrator_tip_velocity_m_s: (angle_end - angle_start) / period
-                * 0.5
-                * self.vibrator_length_m,
+            channels: Self::cycle_channels(
+                angle_end,
+                (angle_end - angle_start) / period * 0.5 * self.vibrator_length_m,
+            ),
         }
     }
 }
@@ -579,39 +644,25 @@ impl ResonantPlate {
     #[inline(always)]
     fn run_kernel<D: FrictionLaw + ?Sized, G: FrictionLaw + ?Sized>(
         &mut self,
-        input: &CycleInput,
-        waveform: &Waveform,
-        state: &mut AxisState,
-        drive: &mut D,
-        guide: &mut G,
-        probe: &mut dyn SubstepProbe,
+        run: Run<'_, D, G>,
     ) -> Sums {
         if self.contact == ContactKind::Tip {
-            return self.cycle_tip(input, waveform, state, drive, guide, probe);
+            return self.cycle_tip(run);
         }
-        let want = probe.wants_substeps();
+        let want = run.probe.wants_substeps();
         let plain =
             self.texture_amplitude == 0.0 && self.scatter == 0.0 && self.direction_asymmetry == 0.0;
         let fma = lumped::has_avx2_fma();
-        let (i, s, d, g, p) = (input, state, drive, guide, probe);
         // SAFETY (every `fma = true` arm): the CPU has AVX2 and FMA.
         match (fma, want, plain) {
-            (true, true, true) => unsafe {
-                self.cycle_lumped_fma::<D, G, true, true>(i, s, d, g, p)
-            },
-            (true, true, false) => unsafe {
-                self.cycle_lumped_fma::<D, G, true, false>(i, s, d, g, p)
-            },
-            (true, false, true) => unsafe {
-                self.cycle_lumped_fma::<D, G, false, true>(i, s, d, g, p)
-            },
-            (true, false, false) => unsafe {
-                self.cycle_lumped_fma::<D, G, false, false>(i, s, d, g, p)
-            },
-            (false, true, true) => self.cycle_lumped_body::<D, G, true, true>(i, s, d, g, p),
-            (false, true, false) => self.cycle_lumped_body::<D, G, true, false>(i, s, d, g, p),
-            (false, false, true) => self.cycle_lumped_body::<D, G, false, true>(i, s, d, g, p),
-            (false, false, false) => self.cycle_lumped_body::<D, G, false, false>(i, s, d, g, p),
+            (true, true, true) => unsafe { self.cycle_lumped_fma::<D, G, true, true>(run) },
+            (true, true, false) => unsafe { self.cycle_lumped_fma::<D, G, true, false>(run) },
+            (true, false, true) => unsafe { self.cycle_lumped_fma::<D, G, false, true>(run) },
+            (true, false, false) => unsafe { self.cycle_lumped_fma::<D, G, false, false>(run) },
+            (false, true, true) => self.cycle_lumped_body::<D, G, true, true>(run),
+            (false, true, false) => self.cycle_lumped_body::<D, G, true, false>(run),
+            (false, false, true) => self.cycle_lumped_body::<D, G, false, true>(run),
+            (false, false, false) => self.cycle_lumped_body::<D, G, false, false>(run),
         }
     }
 }
@@ -620,14 +671,14 @@ resodrive_core::register_plugin_schema!("motor", "resonant_plate", ResonantPlate
 
 #[typetag::serde(name = "resonant_plate")]
 impl MotorModel for ResonantPlate {
-    fn integrate_cycle(
-        &mut self,
-        input: &CycleInput,
-        waveform: &Waveform,
-        state: &mut AxisState,
-        contacts: Contacts<'_>,
-        probe: &mut dyn SubstepProbe,
-    ) -> CycleOutput {
+    fn integrate(&mut self, cycle: Cycle<'_>) -> CycleOutput {
+        let Cycle {
+            input,
+            waveform,
+            state,
+            contacts,
+            probe,
+        } = cycle;
         // Dispatch (DESIGN.md, "the servo step"). Through `dyn FrictionLaw` the
         // loop makes two virtual calls per substep; `resodrive bench` measured that at
         // 1.2–1.6× the same loop monomorphized (docs/performance.md), above the 25 %
@@ -652,17 +703,16 @@ impl MotorModel for ResonantPlate {
 
     /// Sine tones only: each tone drives a resonant mode of the plate (MODEL.md §2), whose
     /// response is the sine at the tone's frequency; the shape of another waveform would be
-    /// ignored, not read.
-    fn accepts(&self, shape: &WaveShape) -> bool {
-        *shape == WaveShape::Sine
+    /// ignored, not read. Both electrodes at once: each tone drives the mode slot of its own
+    /// electrode, and every contact reading already superposes the two electrodes' modes
+    /// (they overlap whenever a switch lets the old electrode ring down): see "Both
+    /// electrodes at once" in the module docs.
+    fn accepts(&self, traits: &WaveformTraits) -> bool {
+        traits.shape == WaveShape::Sine
     }
 
-    /// Both electrodes at once: each tone drives the mode slot of its own electrode, and
-    /// every contact reading already superposes the two electrodes' modes (they overlap
-    /// whenever a switch lets the old electrode ring down): see "Both electrodes at once"
-    /// in the module docs.
-    fn accepts_both_electrodes(&self) -> bool {
-        true
+    fn signals(&self) -> &'static Signals {
+        Self::SIGNALS
     }
 
     fn max_amplitude_n(&self) -> Real {

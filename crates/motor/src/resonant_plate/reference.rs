@@ -148,7 +148,7 @@ impl ResonantPlate {
                     normal_load_n: normal,
                     friction_n: f_f,
                     guide_friction_n: f_g,
-                    vibrator_angle_rad: self.state.rocking.angle_rad,
+                    channels: ResonantPlate::substep_channels(self.state.rocking.angle_rad),
                 });
             }
         }
@@ -159,10 +159,11 @@ impl ResonantPlate {
             friction_n: sum_friction / nr,
             guide_friction_n: sum_guide / nr,
             reaction_force_n: -(sum_push - sum_friction) / nr,
-            vibrator_angle_rad: angle_end,
             // The cycle mean of the vibrator tip velocity θ̇·l/2 (§3) is Δθ/T·l/2.
-            vibrator_tip_velocity_m_s: (angle_end - angle_start) / period
-                * (0.5 * self.vibrator_length_m),
+            channels: ResonantPlate::cycle_channels(
+                angle_end,
+                (angle_end - angle_start) / period * (0.5 * self.vibrator_length_m),
+            ),
         }
     }
 }

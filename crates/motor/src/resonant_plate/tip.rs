@@ -1,11 +1,10 @@
 //! The tip contact's substep loop (`contact = "tip"`, after Wallaschek's contact mechanics,
 //! the paper's ref. [10]; see the parent module's docs for the model).
 
-use super::{ResonantPlate, Sums, friction_variation};
+use super::{ResonantPlate, Run, Sums, friction_variation};
 use crate::modes::Cx;
 use crate::texture::TextureCursor;
-use crate::{CycleInput, SubstepProbe};
-use resodrive_core::{AxisState, Real, SubstepFrame, Waveform};
+use resodrive_core::{Real, SubstepFrame};
 use resodrive_friction::{ContactInput, FrictionLaw};
 
 /// Smallest fraction of a substep the tip contact splits off at a slip reversal.
@@ -17,13 +16,16 @@ pub(super) const MAX_CONTACT_OMEGA_H: Real = 0.25;
 impl ResonantPlate {
     pub(super) fn cycle_tip<D: FrictionLaw + ?Sized, G: FrictionLaw + ?Sized>(
         &mut self,
-        input: &CycleInput,
-        waveform: &Waveform,
-        state: &mut AxisState,
-        drive: &mut D,
-        guide: &mut G,
-        probe: &mut dyn SubstepProbe,
+        run: Run<'_, D, G>,
     ) -> Sums {
+        let Run {
+            input,
+            waveform,
+            state,
+            drive,
+            guide,
+            probe,
+        } = run;
         let n = input.clock.substeps as usize;
         let h = input.clock.substep_s();
         let t0 = input.clock.cycle_start_s(input.cycle);
@@ -147,7 +149,7 @@ impl ResonantPlate {
                     normal_load_n: normal,
                     friction_n: friction,
                     guide_friction_n: guide_out.friction_force_n,
-                    vibrator_angle_rad: st.rocking.angle_rad,
+                    channels: ResonantPlate::substep_channels(st.rocking.angle_rad),
                 });
             }
             now = next;

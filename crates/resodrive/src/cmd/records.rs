@@ -251,6 +251,7 @@ pub fn chain(stage: &LoadedStage) -> KinematicChain {
                 AxisKind::Linear => JointKind::Prismatic,
                 AxisKind::Rotary => JointKind::Revolute,
             },
+            signals: a.motor.signals(),
         })
         .collect();
     let payload = config
@@ -320,7 +321,12 @@ impl Sinks {
             .map(|p| Staged::check(p, "--wav", req.force))
             .transpose()?;
         Staged::distinct(&[mcap.as_ref(), csv.as_ref(), wav.as_ref()])?;
-        let names: Vec<&str> = stage.config.axes.iter().map(|a| a.name.as_str()).collect();
+        let columns: Vec<_> = stage
+            .config
+            .axes
+            .iter()
+            .map(|a| (a.name.as_str(), a.motor.signals()))
+            .collect();
         let mcap = match mcap {
             Some(mut staged) => {
                 let info = RunInfo {
@@ -345,7 +351,7 @@ impl Sinks {
         };
         let csv = match csv {
             Some(mut staged) => {
-                let sink = CsvSink::new(staged.create()?, &names, &CsvConfig::default())
+                let sink = CsvSink::new(staged.create()?, &columns, &CsvConfig::default())
                     .map_err(|e| staged.io_error(e))?;
                 Some((sink, staged))
             }

@@ -58,10 +58,7 @@ pub(super) fn reduce(job: &Job, axis: usize, outcome: &RunOutcome, sink: ReproSi
         )
     });
     let signal_m_s = if job.keep_signal {
-        s.vibrator_tip_velocity_m_s
-            .get(settle..)
-            .unwrap_or(&[])
-            .to_vec()
+        s.noise_m_s.get(settle..).unwrap_or(&[]).to_vec()
     } else {
         Vec::new()
     };
@@ -94,7 +91,7 @@ fn summary_from(outcome: &RunOutcome, axis: usize, settle: usize) -> AxisSummary
     let dt = 1.0 / rate;
     let settle = settle.min(s.error_m.len());
     let stats = metrics::following_error(&s.error_m, settle);
-    let noise = &s.vibrator_tip_velocity_m_s[settle.min(s.vibrator_tip_velocity_m_s.len())..];
+    let noise = &s.noise_m_s[settle.min(s.noise_m_s.len())..];
     AxisSummary {
         max_abs_error_nm: stats.max_abs_m * 1e9,
         rms_error_nm: stats.rms_m * 1e9,

@@ -45,7 +45,8 @@ impl TraceSink for ReproSink {
         self.next_cycle = cycle + 1;
         if let Some(f) = axes.get(self.axis) {
             self.friction_n.push(f.friction_n);
-            self.vibrator_angle_rad.push(f.vibrator_angle_rad);
+            self.vibrator_angle_rad
+                .push(f.channel("vibrator_angle_rad").unwrap_or(0.0));
         }
     }
 

@@ -2,8 +2,9 @@
 #![allow(dead_code)]
 
 use resodrive::core::{
-    AxisFrame, Electrode, ModeDirection, Real, SubstepFrame, Tone, TraceSink, Waveform,
+    AxisFrame, Electrode, ModeDirection, Real, Signals, SubstepFrame, Tone, TraceSink, Waveform,
 };
+use resodrive::motor::ResonantPlate;
 use resodrive::record::{KinematicChain, McapConfig, McapSink, RunInfo};
 use std::f64::consts::TAU;
 use std::io::Cursor;
@@ -17,15 +18,26 @@ pub const NOISE_HZ: Real = 1000.0;
 /// Amplitude of the synthetic vibrator noise [m/s].
 pub const NOISE_M_S: Real = 2e-3;
 
-/// The XY stack: x on the base, y on the x carriage 20 mm up, payload 5 mm above y.
+/// The motor channels of both synthetic axes: the resonant plate's.
+pub const SIGNALS: &Signals = ResonantPlate::SIGNALS;
+
+/// The axes' names and motor channels, for the CSV sink.
+pub const XY_AXES: [(&str, &Signals); 2] = [("x", SIGNALS), ("y", SIGNALS)];
+
+/// The XY stack: x on the base, y on the x carriage 20 mm up, payload 5 mm above y, both
+/// axes with the resonant plate's channels.
 pub fn xy_chain() -> KinematicChain {
-    KinematicChain::stacked(
+    let mut chain = KinematicChain::stacked(
         &[
             ("x", [1.0, 0.0, 0.0], [0.0, 0.0, 0.01]),
             ("y", [0.0, 1.0, 0.0], [0.0, 0.0, 0.02]),
         ],
         [0.0, 0.0, 0.005],
-    )
+    );
+    for axis in &mut chain.axes {
+        axis.signals = SIGNALS;
+    }
+    chain
 }
 
 /// The run description stored in the metadata record.
@@ -82,8 +94,14 @@ pub fn frame(cycle: u64, axis: usize) -> AxisFrame {
         normal_load_n: 30.0 + 0.1 * effort,
         friction_n: 3.0 * effort,
         guide_friction_n: -0.05 * effort.signum(),
-        vibrator_angle_rad: 1e-6 * (TAU * 900.0 * t).sin(),
-        vibrator_tip_velocity_m_s: NOISE_M_S * (TAU * NOISE_HZ * t + phase).sin(),
+        signals: SIGNALS,
+        // The rocking angle and the tip velocity (the noise signal).
+        channels: [
+            1e-6 * (TAU * 900.0 * t).sin(),
+            NOISE_M_S * (TAU * NOISE_HZ * t + phase).sin(),
+            0.0,
+            0.0,
+        ],
     }
 }
 
@@ -100,7 +118,7 @@ pub fn substep(cycle: u64, axis: usize, j: usize) -> SubstepFrame {
         normal_load_n: 30.0,
         friction_n: 1.5,
         guide_friction_n: 0.01,
-        vibrator_angle_rad: 1e-6,
+        channels: [1e-6, 0.0, 0.0, 0.0],
     }
 }
 
