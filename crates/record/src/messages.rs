@@ -259,22 +259,24 @@ mod tests {
         use resodrive_core::{AxisFrame, Channel, Real, Signals, SubstepFrame};
         use serde::Serialize;
 
-        /// The resonant plate's channels (the motor crate is not a dependency of this one):
-        /// the angle per substep and per cycle, the tip velocity per cycle.
+        /// A channel named `name` (the messages carry names only), per substep or not.
+        const fn named(name: &'static str, substep: bool) -> Channel {
+            let substep = if substep { Some("") } else { None };
+            let (unit, description) = ("", "");
+            Channel {
+                name,
+                unit,
+                description,
+                substep,
+            }
+        }
+
+        /// The resonant plate's channel names (the motor crate is not a dependency of this
+        /// one): the angle per substep and per cycle, the tip velocity per cycle.
         pub const PLATE: Signals = Signals {
             channels: &[
-                Channel {
-                    name: "vibrator_angle_rad",
-                    unit: "rad",
-                    description: "Vibrator rocking angle at the end of the cycle",
-                    substep: Some("Vibrator rocking angle"),
-                },
-                Channel {
-                    name: "vibrator_tip_velocity_m_s",
-                    unit: "m/s",
-                    description: "Vibrator tip velocity at the end of the cycle",
-                    substep: None,
-                },
+                named("vibrator_angle_rad", true),
+                named("vibrator_tip_velocity_m_s", false),
             ],
             noise: Some(1),
         };

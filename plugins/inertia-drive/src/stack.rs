@@ -319,20 +319,14 @@ resodrive_core::register_plugin_schema!("motor", "inertia_stack", InertiaStack);
 impl MotorModel for InertiaStack {
     /// Integrates element and slider.
     fn integrate(&mut self, cycle: Cycle<'_>) -> CycleOutput {
-        let Cycle {
-            input,
-            waveform,
-            state,
-            contacts,
-            probe,
-        } = cycle;
+        let (input, waveform, probe) = (cycle.input, cycle.waveform, cycle.probe);
         if !probe.wants_substeps() {
-            return self.integrate_cycle_with(input, waveform, state, contacts, |_| {});
+            return self.integrate_cycle_with(input, waveform, cycle.state, cycle.contacts, |_| {});
         }
         let h = input.clock.substep_s();
         let preload = self.preload_n;
-        let mut v_prev = state.velocity_m_s;
-        self.integrate_cycle_with(input, waveform, state, contacts, |s| {
+        let mut v_prev = cycle.state.velocity_m_s;
+        self.integrate_cycle_with(input, waveform, cycle.state, cycle.contacts, |s| {
             probe.substep(&SubstepFrame {
                 t_s: s.t_s,
                 position_m: s.slider.position_m,

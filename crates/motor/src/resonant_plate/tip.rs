@@ -22,9 +22,7 @@ impl ResonantPlate {
             input,
             waveform,
             state,
-            drive,
-            guide,
-            probe,
+            ..
         } = run;
         let n = input.clock.substeps as usize;
         let h = input.clock.substep_s();
@@ -39,7 +37,7 @@ impl ResonantPlate {
         let varies = self.texture_amplitude != 0.0 || self.scatter != 0.0;
         let asym = self.direction_asymmetry;
         let push_dir = waveform.electrode.sign();
-        let want = probe.wants_substeps();
+        let want = run.probe.wants_substeps();
         let st = &mut self.state;
         let mut body = st.body.unwrap_or_else(|| normal_contact.rest());
         let mut now = st.modes.tip(shift);
@@ -83,14 +81,14 @@ impl ResonantPlate {
                 let dt1 = crossing * h;
                 let dt2 = h - dt1;
                 let dn = normal_next - normal_now;
-                let first = drive.step(&ContactInput {
+                let first = run.drive.step(&ContactInput {
                     velocity_m_s: slip,
                     normal_load_n: (normal_now + 0.5 * crossing * dn) * factor,
                     applied_force_n: applied,
                     mass_kg: m,
                     dt_s: dt1,
                 });
-                let second = drive.step(&ContactInput {
+                let second = run.drive.step(&ContactInput {
                     velocity_m_s: 0.0,
                     normal_load_n: (normal_now + 0.5 * (1.0 + crossing) * dn) * factor,
                     applied_force_n: applied,
@@ -103,7 +101,7 @@ impl ResonantPlate {
                     second.stuck,
                 )
             } else {
-                let out = drive.step(&ContactInput {
+                let out = run.drive.step(&ContactInput {
                     velocity_m_s: slip,
                     normal_load_n: normal * factor,
                     applied_force_n: applied,
@@ -121,7 +119,7 @@ impl ResonantPlate {
                 mass_kg: m,
                 dt_s: h,
             };
-            let guide_out = guide.step(&guide_in);
+            let guide_out = run.guide.step(&guide_in);
             guide_estimate = guide_out.friction_force_n;
             let v_new = if stuck {
                 tip_velocity_next
@@ -140,7 +138,7 @@ impl ResonantPlate {
             sums.guide += guide_out.friction_force_n;
             sums.tip_force += tip_force;
             if want {
-                probe.substep(&SubstepFrame {
+                run.probe.substep(&SubstepFrame {
                     t_s: t0 + (j + 1) as Real * h,
                     position_m: x_new,
                     velocity_m_s: v_new,
