@@ -11,14 +11,12 @@
 //! `motor_reference` property test), and the held runs equal the substep path bit for bit
 //! (`perf_dispatch` test). docs/performance.md has the figures.
 
-use super::{
-    AveragedTangential, NormalLoad, PlateState, ResonantPlate, Run, Sums, friction_variation,
-};
+use super::{AveragedTangential, NormalLoad, PlateState, ResonantPlate, Sums, friction_variation};
 use crate::lanes;
 use crate::modes::{GridOut, GridReading};
 use crate::rocking::RockingState;
 use crate::texture::TextureCursor;
-use crate::{Slider, SliderStep};
+use crate::{CycleInput, Slider, SliderStep, SubstepProbe};
 use resodrive_core::{AxisState, Real, SubstepFrame};
 use resodrive_friction::FrictionLaw;
 use std::f64::consts::FRAC_1_PI;
@@ -106,12 +104,21 @@ impl ResonantPlate {
         const PLAIN: bool,
     >(
         &mut self,
-        run: Run<'_, D, G>,
+        input: &CycleInput,
+        state: &mut AxisState,
+        drive: &mut D,
+        guide: &mut G,
+        probe: &mut dyn SubstepProbe,
     ) -> Sums {
-        self.cycle_lumped_body::<D, G, WANT, PLAIN>(run)
+        self.cycle_lumped_body::<D, G, WANT, PLAIN>(input, state, drive, guide, probe)
     }
 
     /// The lumped cycle; `PLAIN`: no texture, no scatter, no direction asymmetry.
+    ///
+    /// The slider state and the two laws come as separate `&mut` arguments, not in a
+    /// [`Run`]: the compiler knows only function arguments not to alias, and with the laws'
+    /// state behind a struct field it reloads and stores it at every substep (a LuGre cycle
+    /// cost 31 % more instructions that way).
     #[inline(always)]
     pub(super) fn cycle_lumped_body<
         D: FrictionLaw + ?Sized,
@@ -120,16 +127,12 @@ impl ResonantPlate {
         const PLAIN: bool,
     >(
         &mut self,
-        run: Run<'_, D, G>,
+        input: &CycleInput,
+        state: &mut AxisState,
+        drive: &mut D,
+        guide: &mut G,
+        probe: &mut dyn SubstepProbe,
     ) -> Sums {
-        let Run {
-            input,
-            state,
-            drive,
-            guide,
-            probe,
-            ..
-        } = run;
         let n = input.clock.substeps as usize;
         let h = input.clock.substep_s();
         let t0 = input.clock.cycle_start_s(input.cycle);

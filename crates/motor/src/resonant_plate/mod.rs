@@ -649,20 +649,37 @@ impl ResonantPlate {
         if self.contact == ContactKind::Tip {
             return self.cycle_tip(run);
         }
-        let want = run.probe.wants_substeps();
+        let Run {
+            input,
+            state,
+            drive,
+            guide,
+            probe,
+            ..
+        } = run;
+        let want = probe.wants_substeps();
         let plain =
             self.texture_amplitude == 0.0 && self.scatter == 0.0 && self.direction_asymmetry == 0.0;
         let fma = lumped::has_avx2_fma();
+        let (i, s, d, g, p) = (input, state, drive, guide, probe);
         // SAFETY (every `fma = true` arm): the CPU has AVX2 and FMA.
         match (fma, want, plain) {
-            (true, true, true) => unsafe { self.cycle_lumped_fma::<D, G, true, true>(run) },
-            (true, true, false) => unsafe { self.cycle_lumped_fma::<D, G, true, false>(run) },
-            (true, false, true) => unsafe { self.cycle_lumped_fma::<D, G, false, true>(run) },
-            (true, false, false) => unsafe { self.cycle_lumped_fma::<D, G, false, false>(run) },
-            (false, true, true) => self.cycle_lumped_body::<D, G, true, true>(run),
-            (false, true, false) => self.cycle_lumped_body::<D, G, true, false>(run),
-            (false, false, true) => self.cycle_lumped_body::<D, G, false, true>(run),
-            (false, false, false) => self.cycle_lumped_body::<D, G, false, false>(run),
+            (true, true, true) => unsafe {
+                self.cycle_lumped_fma::<D, G, true, true>(i, s, d, g, p)
+            },
+            (true, true, false) => unsafe {
+                self.cycle_lumped_fma::<D, G, true, false>(i, s, d, g, p)
+            },
+            (true, false, true) => unsafe {
+                self.cycle_lumped_fma::<D, G, false, true>(i, s, d, g, p)
+            },
+            (true, false, false) => unsafe {
+                self.cycle_lumped_fma::<D, G, false, false>(i, s, d, g, p)
+            },
+            (false, true, true) => self.cycle_lumped_body::<D, G, true, true>(i, s, d, g, p),
+            (false, true, false) => self.cycle_lumped_body::<D, G, true, false>(i, s, d, g, p),
+            (false, false, true) => self.cycle_lumped_body::<D, G, false, true>(i, s, d, g, p),
+            (false, false, false) => self.cycle_lumped_body::<D, G, false, false>(i, s, d, g, p),
         }
     }
 }
