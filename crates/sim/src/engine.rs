@@ -19,7 +19,7 @@ use crate::stage::StageConfig;
 use crate::trajectory::Trajectory;
 use resodrive_control::Controller;
 use resodrive_core::{
-    AxisFrame, AxisState, Real, ServoClock, Setpoint, SubstepFrame, TraceSink, Waveform,
+    AxisFrame, AxisState, Real, ServoClock, Setpoint, Signals, SubstepFrame, TraceSink, Waveform,
 };
 use resodrive_drive::DriveScheme;
 use resodrive_friction::FrictionLaw;
@@ -54,6 +54,9 @@ pub struct Axis {
     /// idles) and the controller is not called; see [`Axis::set_servo`].
     servo_on: bool,
     max_amplitude_n: Real,
+    /// The motor's channel declaration ([`MotorModel::signals`]), read once: it is static
+    /// for a motor, and every servo frame carries it.
+    signals: &'static Signals,
     seed: u64,
 }
 
@@ -135,6 +138,7 @@ impl Axis {
             setpoint: None,
             servo_on: true,
             max_amplitude_n: 0.0,
+            signals: &Signals::NONE,
         };
         // Every plugin starts from its reset state, the motor's seeded.
         axis.motor.reset(axis_seed);
@@ -143,6 +147,7 @@ impl Axis {
         axis.controller.reset();
         axis.drive.reset();
         axis.max_amplitude_n = axis.motor.max_amplitude_n();
+        axis.signals = axis.motor.signals();
         axis
     }
 
@@ -373,7 +378,7 @@ impl Engine {
                 normal_load_n: out.normal_load_n,
                 friction_n: out.friction_n,
                 guide_friction_n: out.guide_friction_n,
-                signals: axis.motor.signals(),
+                signals: axis.signals,
                 channels: out.channels,
             };
         }
