@@ -22,9 +22,15 @@
 //!    carriage origin and centre of mass, by the usual recursion (prismatic:
 //!    a = a_p + α_p×r + ω_p×(ω_p×r) + 2ω_p×q̇D + q̈D; revolute: ω = ω_p + q̇D,
 //!    α = α_p + q̈D + ω_p×q̇D). The base may vibrate ([`crate::stage::BaseVibration`]).
-//! 2. **One rapier step**: the poses become the bodies' next kinematic positions and the
-//!    pipeline steps by T_servo; rapier moves the bodies, their world centres of mass and
-//!    inertia frames, which the records' `/tf` and [`Stack::carriage_pose`] read back.
+//! 2. **Rapier's poses**: the poses become the bodies' next kinematic positions and the
+//!    pipeline steps; rapier moves the bodies, their world centres of mass and inertia
+//!    frames, which [`Stack::carriage_pose`], [`Stack::payload_com_m`] and [`Stack::world`]
+//!    read back. Nothing in a run reads them (the loads below take each centre of mass as
+//!    parry does, pose × local COM, from the same poses; the records' `/tf` comes from the
+//!    record's own chain), so the step is taken when a pose is read, with the latest poses:
+//!    a kinematic body's position is its next kinematic position after any step, so the
+//!    values are the same as stepping every cycle, and a run does not pay rapier's pipeline
+//!    (it was 60 % of a single-axis run's instructions).
 //! 3. **Loads** (d'Alembert, Newton–Euler on the subtree): body b needs the net force
 //!    f_b = m_b (a_b − g) and torque τ_b = I_b α_b + ω_b × I_b ω_b. What the joint of axis
 //!    i transmits to everything above it is F_i = Σ_{b above i} f_b and, about its carriage
@@ -58,9 +64,9 @@
 //! Allocation: the stack's own arrays are sized at construction and its code allocates
 //! nothing per cycle. Rapier 0.36's `PhysicsPipeline::step` does: it takes its
 //! modified-bodies list with `mem::take` each step, so setting the next kinematic poses
-//! allocates that list afresh, a few small allocations per step that never grow (the
-//! `stack_no_alloc` test counts them with a global allocator). Avoiding them would mean
-//! not stepping rapier at all.
+//! allocates that list afresh, a few small allocations per step that never grow; they
+//! happen only when a pose is read (the `stack_no_alloc` test counts them with a global
+//! allocator).
 
 use crate::engine::AxisLoad;
 use crate::stage::{AxisKind, StageConfig};
@@ -68,6 +74,7 @@ use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{MassProperties, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle};
 use resodrive_core::Real;
 use resodrive_motor::TravelLimits;
+use std::cell::{Cell, Ref, RefCell};
 use std::f64::consts::TAU;
 
 /// Motion of one joint over the last servo cycle, in joint units (m or rad).
@@ -140,7 +147,10 @@ struct Wrench {
 
 /// The rigid stack of a stage (see the module doc for the scheme).
 pub struct Stack {
-    world: PhysicsWorld,
+    /// Rapier's bodies, stepped to the latest poses when one is read ([`Stack::synced`]).
+    world: RefCell<PhysicsWorld>,
+    /// Whether the poses moved since rapier's last step.
+    stale: Cell<bool>,
     links: Vec<Link>,
     bodies: Vec<Body>,
     /// Axis indices, parents first.
@@ -308,7 +318,8 @@ impl Stack {
             .base_vibration
             .map(|v| (vec3(v.amplitude_m_s2), TAU * v.frequency_hz));
         let mut stack = Self {
-            world,
+            world: RefCell::new(world),
+            stale: Cell::new(false),
             links,
             bodies,
             order,
@@ -333,12 +344,13 @@ impl Stack {
         for b in 0..stack.bodies.len() {
             let frame = stack.frames[stack.bodies[b].link];
             let pose = Pose::from_parts(frame.origin, frame.rotation);
-            let body = &mut stack.world.bodies[stack.bodies[b].handle];
+            let world = stack.world.get_mut();
+            let body = &mut world.bodies[stack.bodies[b].handle];
             body.set_position(pose, true);
             body.set_next_kinematic_position(pose);
             // Rapier folds the additional mass properties in at its next step; do it now
             // so masses and centres of mass are there before the first one.
-            body.recompute_mass_properties_from_colliders(&stack.world.colliders);
+            body.recompute_mass_properties_from_colliders(&world.colliders);
         }
         stack.loads_from_kinematics();
         stack
@@ -353,15 +365,25 @@ impl Stack {
         debug_assert_eq!(joints.len(), self.links.len());
         // 1. Kinematics from the integrators' joints.
         self.kinematics(t_next_s, joints, true);
-        // 2. One rapier step: the bodies move to their new poses.
-        for b in 0..self.bodies.len() {
-            let frame = self.frames[self.bodies[b].link];
-            self.world.bodies[self.bodies[b].handle]
-                .set_next_kinematic_position(Pose::from_parts(frame.origin, frame.rotation));
-        }
-        self.world.step();
+        // 2. Rapier's bodies move to the new poses when one is next read.
+        self.stale.set(true);
         // 3. Loads for the next cycle.
         self.loads_from_kinematics();
+    }
+
+    /// Rapier's world with its bodies at the latest poses: if they moved since the last
+    /// step, they become the bodies' next kinematic positions and the pipeline steps once.
+    fn synced(&self) -> Ref<'_, PhysicsWorld> {
+        if self.stale.replace(false) {
+            let mut world = self.world.borrow_mut();
+            for body in &self.bodies {
+                let frame = self.frames[body.link];
+                world.bodies[body.handle]
+                    .set_next_kinematic_position(Pose::from_parts(frame.origin, frame.rotation));
+            }
+            world.step();
+        }
+        self.world.borrow()
     }
 
     fn kinematics(&mut self, t_s: Real, joints: &[JointMotion], with_base_motion: bool) {
@@ -420,9 +442,9 @@ impl Stack {
         let g = self.gravity;
         for (b, body) in self.bodies.iter().enumerate() {
             let frame = self.frames[body.link];
-            let rb = &self.world.bodies[body.handle];
-            // Rapier's world centre of mass (the pose it holds times the local COM).
-            let com = rb.center_of_mass();
+            // The world centre of mass as rapier computes it at its step, pose × local COM
+            // (parry's `MassProperties::world_com`): rotation·c + origin.
+            let com = frame.rotation * body.local_com + frame.origin;
             let rel = com - frame.origin;
             let a = if body.local_com == Vector::ZERO {
                 frame.acceleration
@@ -536,14 +558,14 @@ impl Stack {
         let nb = self.bodies.len();
         (0..nb)
             .filter(|&b| self.carries[i * nb + b])
-            .map(|b| self.world.bodies[self.bodies[b].handle].mass())
+            .map(|b| self.synced().bodies[self.bodies[b].handle].mass())
             .sum()
     }
 
     /// Pose of axis `i`'s carriage frame in the base frame, as rapier holds it:
     /// (translation [m], rotation quaternion [x, y, z, w]).
     pub fn carriage_pose(&self, i: usize) -> ([Real; 3], [Real; 4]) {
-        let pose = self.world.bodies[self.links[i].handle].position();
+        let pose = *self.synced().bodies[self.links[i].handle].position();
         (pose.translation.into(), pose.rotation.to_array())
     }
 
@@ -552,7 +574,7 @@ impl Stack {
         let n = self.links.len();
         self.bodies
             .get(n)
-            .map(|b| self.world.bodies[b.handle].center_of_mass().into())
+            .map(|b| self.synced().bodies[b.handle].center_of_mass().into())
     }
 
     /// The joint axis of axis `i` in the base frame (unit).
@@ -560,9 +582,9 @@ impl Stack {
         self.frames[i].axis.into()
     }
 
-    /// The rapier world (bodies, parameters), for inspection.
-    pub fn world(&self) -> &PhysicsWorld {
-        &self.world
+    /// The rapier world (bodies, parameters) at the latest poses, for inspection.
+    pub fn world(&self) -> Ref<'_, PhysicsWorld> {
+        self.synced()
     }
 }
 
