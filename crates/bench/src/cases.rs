@@ -41,19 +41,40 @@ pub fn overrides(axis: &str, law: &str, drive: &str, mass_kg: Real) -> Vec<Strin
 }
 
 /// Loads `file` with every axis set to `law` and `drive` ([`overrides`], σ1 from each
-/// axis' carried mass).
+/// axis' carried mass), each motor on the stage's own stepping.
 pub fn case_stage(file: &Path, law: &str, drive: &str) -> Result<StageConfig, Error> {
-    let source = StageSource::read(file)?;
-    Ok(source.load(&case_overrides(&source, law, drive)?)?.config)
+    case_stage_stepping(file, law, drive, None)
 }
 
-/// The overrides of [`case_stage`] for the stage read from `source`: [`overrides`] of every
-/// axis, σ1 from the mass each carries in the stage as written.
-fn case_overrides(source: &StageSource, law: &str, drive: &str) -> Result<Vec<String>, Error> {
+/// [`case_stage`] with every axis' motor (a `resonant_plate`) set to `stepping`
+/// (`"fixed"` or `"envelope"`; `None` keeps the stage's).
+pub fn case_stage_stepping(
+    file: &Path,
+    law: &str,
+    drive: &str,
+    stepping: Option<&str>,
+) -> Result<StageConfig, Error> {
+    let source = StageSource::read(file)?;
+    Ok(source
+        .load(&case_overrides(&source, law, drive, stepping)?)?
+        .config)
+}
+
+/// The overrides of [`case_stage_stepping`] for the stage read from `source`: [`overrides`]
+/// of every axis, σ1 from the mass each carries in the stage as written, and the stepping.
+fn case_overrides(
+    source: &StageSource,
+    law: &str,
+    drive: &str,
+    stepping: Option<&str>,
+) -> Result<Vec<String>, Error> {
     let plain = source.load(&[])?.config;
     let mut sets = Vec::new();
     for (i, axis) in plain.axes.iter().enumerate() {
         sets.extend(overrides(&axis.name, law, drive, plain.carried_mass_kg(i)));
+        if let Some(stepping) = stepping {
+            sets.push(format!("{}.motor.stepping={stepping}", axis.name));
+        }
     }
     Ok(sets)
 }
@@ -63,13 +84,18 @@ fn case_overrides(source: &StageSource, law: &str, drive: &str) -> Result<Vec<St
 /// core kept, the observer sized from the axis' LuGre law).
 pub const COMPENSATED_CASE: &str = "single_axis/lugre/dsdf+lugre_compensated";
 
-/// [`case_stage`] of `law` and `drive` with every axis' controller replaced by a
+/// [`case_stage_stepping`] of `law`, `drive` and `stepping` with every axis' controller replaced by a
 /// `lugre_compensated` one around it
 /// ([`resodrive_sim::compare::controller_overrides`]).
-pub fn compensated_case_stage(file: &Path, law: &str, drive: &str) -> Result<StageConfig, Error> {
+pub fn compensated_case_stage(
+    file: &Path,
+    law: &str,
+    drive: &str,
+    stepping: Option<&str>,
+) -> Result<StageConfig, Error> {
     use resodrive_sim::compare::{LUGRE_COMPENSATED, controller_overrides};
     let source = StageSource::read(file)?;
-    let mut sets = case_overrides(&source, law, drive)?;
+    let mut sets = case_overrides(&source, law, drive, stepping)?;
     let cased = source.load(&sets)?;
     sets.extend(controller_overrides(&cased, LUGRE_COMPENSATED)?);
     Ok(source.load(&sets)?.config)

@@ -41,6 +41,47 @@ impl Signals {
         noise: None,
     };
 
+    /// Checks the declaration as a plugin wrote it: at most [`MAX_CHANNELS`] channels (the
+    /// frames have that many slots), names of letters, digits and `_` that differ (they are
+    /// record keys and CSV columns), and a noise index that names a channel. `key` is the
+    /// stage key the error is reported under (the motor's `type`).
+    pub fn validate(&self, key: &str) -> Result<(), crate::ParamError> {
+        let fail = |msg: String| Err(crate::ParamError::new(key, msg));
+        if self.channels.len() > MAX_CHANNELS {
+            return fail(format!(
+                "the motor family declares {} channels; at most {MAX_CHANNELS} fit in a frame",
+                self.channels.len()
+            ));
+        }
+        for (i, c) in self.channels.iter().enumerate() {
+            let valid = !c.name.is_empty()
+                && c.name
+                    .bytes()
+                    .all(|b| b.is_ascii_alphanumeric() || b == b'_');
+            if !valid {
+                return fail(format!(
+                    "the motor family's channel {i} is named {:?}; a record key needs letters, digits and _",
+                    c.name
+                ));
+            }
+            if self.channels[..i].iter().any(|o| o.name == c.name) {
+                return fail(format!(
+                    "the motor family declares the channel {:?} twice",
+                    c.name
+                ));
+            }
+        }
+        if let Some(noise) = self.noise
+            && noise >= self.channels.len()
+        {
+            return fail(format!(
+                "the motor family's noise signal is channel {noise}, but it declares {}",
+                self.channels.len()
+            ));
+        }
+        Ok(())
+    }
+
     /// The channels reported per substep, with their slot in [`SubstepFrame::channels`].
     pub fn substep_channels(&self) -> impl Iterator<Item = (usize, &'static Channel)> + '_ {
         self.channels
@@ -208,3 +249,60 @@ macro_rules! tuple_sink {
 tuple_sink!(A.0, B.1);
 tuple_sink!(A.0, B.1, C.2);
 tuple_sink!(A.0, B.1, C.2, D.3);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const fn channel(name: &'static str) -> Channel {
+        Channel {
+            name,
+            unit: "m",
+            description: "a test channel",
+            substep: None,
+        }
+    }
+
+    static FIVE: [Channel; 5] = [
+        channel("a_m"),
+        channel("b_m"),
+        channel("c_m"),
+        channel("d_m"),
+        channel("e_m"),
+    ];
+    static TWICE: [Channel; 2] = [channel("a_m"), channel("a_m")];
+    static SPACED: [Channel; 1] = [channel("a m")];
+
+    fn message(signals: Signals) -> Option<String> {
+        signals.validate("type").err().map(|e| format!("{e:?}"))
+    }
+
+    #[test]
+    fn a_declaration_that_would_not_fit_a_frame_is_refused() {
+        let four = Signals {
+            channels: &FIVE[..4],
+            noise: Some(3),
+        };
+        assert_eq!(message(four), None);
+        let five = message(Signals {
+            channels: &FIVE,
+            noise: None,
+        });
+        assert!(five.is_some_and(|m| m.contains("5 channels") && m.contains("at most 4")));
+        let twice = message(Signals {
+            channels: &TWICE,
+            noise: None,
+        });
+        assert!(twice.is_some_and(|m| m.contains("twice")));
+        let spaced = message(Signals {
+            channels: &SPACED,
+            noise: None,
+        });
+        assert!(spaced.is_some_and(|m| m.contains("letters, digits")));
+        let noise = message(Signals {
+            channels: &FIVE[..2],
+            noise: Some(2),
+        });
+        assert!(noise.is_some_and(|m| m.contains("noise signal is channel 2")));
+    }
+}

@@ -18,7 +18,8 @@ mod texture;
 
 pub use modes::{ModeResonance, Modes};
 pub use resonant_plate::{
-    AveragedTangential, ContactKind, NormalLoad, ResonantPlate, RockingNormalLoad,
+    AveragedTangential, ContactKind, MIN_ENVELOPE_SUBSTEPS, NormalLoad, ResonantPlate,
+    RockingNormalLoad, Stepping,
 };
 pub use slider::{Slider, SliderStep, TravelLimits};
 
@@ -86,6 +87,10 @@ pub struct CycleOutput {
     /// The motor's own channels for the cycle, in the order it declares them
     /// ([`MotorModel::signals`]; units and meaning as declared there).
     pub channels: ChannelValues,
+    /// Substeps the cycle took when the motor chose their number itself (the resonant
+    /// plate's `stepping = "envelope"`: e.g. 32 for DSDF against the clock's 256); 0 means
+    /// the clock's `substeps`.
+    pub substeps: u32,
 }
 
 /// A derived quantity `resodrive inspect` prints.

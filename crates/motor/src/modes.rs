@@ -578,6 +578,33 @@ impl ModeBank {
         }
     }
 
+    /// The fastest rate at which a carrier envelope of the coming cycle can change [rad/s]:
+    /// `2π|f_i − f_j|` over every pair of the waveform's tones and the modes still ringing
+    /// (two tones beat at their difference: DSDF's at the servo rate), and per excited
+    /// resonator its decay `σ = ω_r/2Q` and, when its resonance is given, its detuning
+    /// `2π|f_r − f|` (the transient beats against the drive at the detuning). 0 for one
+    /// tone on ideal modes: its envelope is constant over the cycle (ZOH).
+    pub fn envelope_rate_rad_s(&self, waveform: &Waveform, modes: &Modes) -> Real {
+        let ringing = self.slots.iter().filter(|s| s.live).map(|s| &s.tone);
+        let (mut low, mut high) = (Real::INFINITY, Real::NEG_INFINITY);
+        let mut rate: Real = 0.0;
+        for tone in waveform.tones().iter().chain(ringing) {
+            // The widest pair is the highest frequency against the lowest.
+            (low, high) = (low.min(tone.frequency_hz), high.max(tone.frequency_hz));
+            let mode = modes.for_tone(tone);
+            if mode.q > 0.0 {
+                let resonance = mode.resonance_hz.unwrap_or(tone.frequency_hz);
+                rate = rate
+                    .max(TAU * resonance / (2.0 * mode.q))
+                    .max(TAU * (resonance - tone.frequency_hz).abs());
+            }
+        }
+        if high > low {
+            rate = rate.max(TAU * (high - low));
+        }
+        rate
+    }
+
     /// Sizes the substep tables for `n` substeps a cycle (allocates only when `n` changes).
     pub fn size_grid(&mut self, n: usize) {
         self.grid.resize(n);

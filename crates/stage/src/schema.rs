@@ -445,6 +445,10 @@ impl AxisConfig {
         ParamError::positive("carriage_mass_kg", self.carriage_mass_kg)?;
         ParamError::non_negative("guide_preload_n", self.guide_preload_n)?;
         self.motor.validate(clock).map_err(|e| e.within("motor"))?;
+        self.motor
+            .signals()
+            .validate("type")
+            .map_err(|e| e.within("motor"))?;
         self.drive.validate(clock).map_err(|e| e.within("drive"))?;
         let traits = WaveformTraits {
             shape: self.drive.shape(),

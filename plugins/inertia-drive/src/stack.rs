@@ -309,6 +309,7 @@ impl InertiaStack {
             // The stack pushes the element with F_e and its housing (on the parent) with −F_e.
             reaction_force_n: -sum_stack * inv,
             channels: [sum_ve * inv, st.element_position_m, 0.0, 0.0],
+            ..CycleOutput::default()
         }
     }
 }

@@ -164,7 +164,7 @@ fn no_servo_step_of_the_compensated_case_allocates() {
     use resodrive::sim::engine::Engine;
     alloc_support::assert_counting();
     resodrive::link_plugins();
-    let stage = compensated_case_stage(&common::piline_stage(), "lugre", "dsdf")
+    let stage = compensated_case_stage(&common::piline_stage(), "lugre", "dsdf", None)
         .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(controller_json(&stage)["type"], "lugre_compensated");
     for velocity in [1e-6, 1e-3] {

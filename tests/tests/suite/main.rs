@@ -55,6 +55,7 @@ mod motor_config;
 mod motor_modes;
 mod motor_reference;
 mod motor_rocking;
+mod motor_stepping;
 mod motor_texture;
 mod motor_tip;
 mod motor_waveshape;

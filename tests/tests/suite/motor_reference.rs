@@ -70,7 +70,7 @@ const TEXTURE_WAVELENGTH_M: Real = 20e-9;
 const SCATTER_LENGTH_M: Real = 30e-9;
 
 /// Servo cycles per case.
-const CYCLES: usize = 12;
+pub(super) const CYCLES: usize = 12;
 
 #[derive(Default)]
 struct Frames(Vec<SubstepFrame>);
@@ -86,46 +86,46 @@ impl SubstepProbe for Frames {
 
 /// One random stage and drive history.
 #[derive(Clone, Debug)]
-struct Case {
-    reading: NormalLoad,
+pub(super) struct Case {
+    pub(super) reading: NormalLoad,
     /// The averaged reading's `averaged_tangential = "dither"` (other readings: `summed`).
-    dither: bool,
+    pub(super) dither: bool,
     /// `rocking_normal_load` and the prestress springs' rate [N/m].
-    rocking_load: RockingNormalLoad,
-    spring_rate: Real,
-    law: usize,
-    stribeck_guide: bool,
-    mu_static: Real,
-    mu_ratio: Real,
-    q_oblique: Real,
-    detune_hz: Real,
-    q_tangential: Real,
-    texture: Real,
-    scatter: Real,
-    asymmetry: Real,
-    damping_ratio: Real,
-    mass_kg: Real,
-    external_n: Real,
-    guide_load_n: Real,
-    travel_m: Option<Real>,
-    start_m: Real,
-    substeps: u32,
-    f1_hz: Real,
-    phases: (Real, Real),
-    two_tones: bool,
+    pub(super) rocking_load: RockingNormalLoad,
+    pub(super) spring_rate: Real,
+    pub(super) law: usize,
+    pub(super) stribeck_guide: bool,
+    pub(super) mu_static: Real,
+    pub(super) mu_ratio: Real,
+    pub(super) q_oblique: Real,
+    pub(super) detune_hz: Real,
+    pub(super) q_tangential: Real,
+    pub(super) texture: Real,
+    pub(super) scatter: Real,
+    pub(super) asymmetry: Real,
+    pub(super) damping_ratio: Real,
+    pub(super) mass_kg: Real,
+    pub(super) external_n: Real,
+    pub(super) guide_load_n: Real,
+    pub(super) travel_m: Option<Real>,
+    pub(super) start_m: Real,
+    pub(super) substeps: u32,
+    pub(super) f1_hz: Real,
+    pub(super) phases: (Real, Real),
+    pub(super) two_tones: bool,
     /// The second tone is oblique at f1 on the other electrode (a two-source waveform)
     /// instead of tangential at f1 + 20 kHz on the same one.
-    both_electrodes: bool,
+    pub(super) both_electrodes: bool,
     /// Per cycle: oblique amplitude, tangential amplitude (fractions of a_max), electrode B.
-    cycles: Vec<(Real, Real, bool)>,
-    seed: u64,
+    pub(super) cycles: Vec<(Real, Real, bool)>,
+    pub(super) seed: u64,
 }
 
 fn amplitude() -> impl Strategy<Value = Real> {
     prop_oneof![1 => Just(0.0), 1 => Just(1.0), 4 => 0.0..1.0]
 }
 
-fn case() -> impl Strategy<Value = Case> {
+pub(super) fn case() -> impl Strategy<Value = Case> {
     let stage = (
         prop_oneof![
             Just(NormalLoad::Rectified),
@@ -201,7 +201,7 @@ fn case() -> impl Strategy<Value = Case> {
 }
 
 /// The drive-contact law of a case (levels from μs, μd = ratio·μs).
-fn drive_law(c: &Case) -> Box<dyn FrictionLaw> {
+pub(super) fn drive_law(c: &Case) -> Box<dyn FrictionLaw> {
     let (ms, md) = (c.mu_static, c.mu_static * c.mu_ratio);
     let text = match c.law {
         0 => format!(
@@ -233,7 +233,7 @@ fn drive_law(c: &Case) -> Box<dyn FrictionLaw> {
     law
 }
 
-fn guide_law(c: &Case) -> Box<dyn FrictionLaw> {
+pub(super) fn guide_law(c: &Case) -> Box<dyn FrictionLaw> {
     let text = if c.stribeck_guide {
         "type = \"stribeck\"\nmu_static = 0.005\nmu_dynamic = 0.003\nstribeck_velocity_m_s = 1e-4\n\
          stribeck_exponent = 2.0\nsigma2_n_s_per_m = 0.1"
@@ -243,7 +243,7 @@ fn guide_law(c: &Case) -> Box<dyn FrictionLaw> {
     toml::from_str(text).expect("a valid friction table")
 }
 
-fn motor(c: &Case) -> ResonantPlate {
+pub(super) fn motor(c: &Case) -> ResonantPlate {
     let mut m = ResonantPlate::default();
     m.normal_load = c.reading;
     if c.dither {
@@ -271,7 +271,7 @@ fn motor(c: &Case) -> ResonantPlate {
     m
 }
 
-fn waveform(c: &Case, k: usize, a_max: Real) -> Waveform {
+pub(super) fn waveform(c: &Case, k: usize, a_max: Real) -> Waveform {
     let (a1, a2, reverse) = c.cycles[k];
     let mut w = Waveform::silent();
     w.electrode = if reverse {

@@ -200,6 +200,29 @@ pub enum ContactKind {
     Tip,
 }
 
+/// How the lumped contact divides a servo cycle into substeps, stage key `stepping`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Stepping {
+    /// The stage's `substeps` every cycle (default): the reference path.
+    #[default]
+    Fixed,
+    /// With `normal_load = "averaged"`, whose forces are carrier means and so smooth within
+    /// a servo cycle: as few substeps as the envelopes need, `envelope_substeps_per_beat`
+    /// per period of their fastest change over the cycle (`ModeBank::envelope_rate_rad_s`:
+    /// DSDF's beat at the servo rate takes 32 by default), at least
+    /// [`MIN_ENVELOPE_SUBSTEPS`] and at most `substeps`. The modes, the rocking and LuGre's bristles are advanced exactly
+    /// whatever the substep, so what the coarser grid changes is where within a cycle the
+    /// slider's stick and slip begin (docs/performance.md gives the error measured against
+    /// `fixed`, and the `motor_stepping` test bounds it). The per-pulse readings and the tip
+    /// contact resolve the carrier and keep `substeps`.
+    Envelope,
+}
+
+/// The fewest substeps a cycle takes under [`Stepping::Envelope`] (a steady single tone's
+/// envelope does not change within the cycle; the slider's events still want a grid).
+pub const MIN_ENVELOPE_SUBSTEPS: u32 = 16;
+
 /// Table I values and the derived defaults.
 mod table1 {
     use resodrive_core::Real;
@@ -244,6 +267,13 @@ pub struct ResonantPlate {
     /// `"summed"` default, or `"dither"`; needs `normal_load = "averaged"` and the lumped
     /// contact).
     pub averaged_tangential: AveragedTangential,
+    /// Substeps per servo cycle ([`Stepping`]: `"fixed"` default, the stage's `substeps`;
+    /// or `"envelope"`, fewer where the averaged contact's forcing allows).
+    pub stepping: Stepping,
+    /// Under `stepping = "envelope"`: substeps per period of the envelopes' fastest change
+    /// (default 32: DSDF's beat, one servo cycle, in 32 substeps; 8 to 4096). More is closer
+    /// to the fixed grid and slower (docs/performance.md, "Envelope stepping").
+    pub envelope_substeps_per_beat: u32,
 
     /// Length of the piezo plate l [m] (Table I: 25 mm).
     pub vibrator_length_m: Real,
@@ -342,6 +372,8 @@ impl Default for ResonantPlate {
             normal_load: NormalLoad::Rectified,
             contact: ContactKind::Lumped,
             averaged_tangential: AveragedTangential::Summed,
+            stepping: Stepping::Fixed,
+            envelope_substeps_per_beat: 32,
             vibrator_length_m: table1::LENGTH_M,
             vibrator_width_m: table1::WIDTH_M,
             cog_distance_m: table1::COG_DISTANCE_M,
@@ -559,6 +591,28 @@ impl ResonantPlate {
     }
 }
 
+impl ResonantPlate {
+    /// The substeps the coming cycle takes ([`Stepping`]): the clock's, or under
+    /// [`Stepping::Envelope`] with the averaged lumped contact as many as the envelopes need.
+    pub fn cycle_substeps(&self, clock: &ServoClock, waveform: &Waveform) -> u32 {
+        if self.stepping == Stepping::Fixed
+            || self.contact != ContactKind::Lumped
+            || self.normal_load != NormalLoad::Averaged
+        {
+            return clock.substeps;
+        }
+        let mut rate = self.state.modes.envelope_rate_rad_s(waveform, &self.modes);
+        if self.rocking_normal_load != RockingNormalLoad::Off {
+            // The load then follows the rocking angle, read at each substep's start.
+            rate = rate.max(self.omega_n_rad_s());
+        }
+        let per_radian = Real::from(self.envelope_substeps_per_beat) / TAU;
+        let wanted = (per_radian * rate * clock.servo_period_s()).ceil();
+        // `as` saturates (a NaN rate gives 0, then the floor).
+        (wanted as u32).clamp(MIN_ENVELOPE_SUBSTEPS.min(clock.substeps), clock.substeps)
+    }
+}
+
 /// Per-cycle sums of the substep quantities.
 #[derive(Clone, Copy, Debug, Default)]
 struct Sums {
@@ -590,7 +644,17 @@ impl ResonantPlate {
         {
             return CycleOutput::default();
         }
-        let n = input.clock.substeps;
+        let n = self.cycle_substeps(&input.clock, waveform);
+        let coarse;
+        let input = if n == input.clock.substeps {
+            input
+        } else {
+            coarse = CycleInput {
+                clock: ServoClock::new(input.clock.servo_rate_hz, n),
+                ..*input
+            };
+            &coarse
+        };
         let h = input.clock.substep_s();
         let period = input.clock.servo_period_s();
         let t0 = input.clock.cycle_start_s(input.cycle);
@@ -627,6 +691,7 @@ impl ResonantPlate {
                 angle_end,
                 (angle_end - angle_start) / period * 0.5 * self.vibrator_length_m,
             ),
+            substeps: n,
         }
     }
 }
@@ -753,6 +818,15 @@ impl MotorModel for ResonantPlate {
             ));
         }
         ParamError::non_negative("rocking_damping_ratio", self.rocking_damping_ratio)?;
+        if !(8..=4096).contains(&self.envelope_substeps_per_beat) {
+            return Err(ParamError::new(
+                "envelope_substeps_per_beat",
+                format!(
+                    "must be within 8..=4096 (default 32), got {}",
+                    self.envelope_substeps_per_beat
+                ),
+            ));
+        }
         if self.averaged_tangential == AveragedTangential::Dither
             && (self.normal_load != NormalLoad::Averaged || self.contact != ContactKind::Lumped)
         {

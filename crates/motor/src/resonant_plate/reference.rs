@@ -164,6 +164,7 @@ impl ResonantPlate {
                 angle_end,
                 (angle_end - angle_start) / period * (0.5 * self.vibrator_length_m),
             ),
+            substeps: n,
         }
     }
 }

@@ -11,13 +11,19 @@
 //! ([`Engine::new`]); a lone horizontal axis without it ([`Engine::without_stack`]: its
 //! loads are static, the same numbers either way, `stack_single_axis` test).
 //!
+//! `--stepping envelope` runs every case with its motors on `stepping = "envelope"` (the
+//! averaged contact on the grid its envelopes need); each case reports the mean
+//! `substeps_per_cycle` it took, `ns_per_substep` over those, and `ns_per_servo_step`, the
+//! figure to compare between the two.
+//!
 //! `dispatch_overhead`: single_axis/lugre/dsdf through the engine (the stage file's trait
 //! objects) over the same axis run by [`MonoAxis`] with concrete `LuGre`/`Coulomb` contacts
 //! (same bits, `perf_dispatch` test). `parallel_speedup`: a batch of independent
 //! single-axis runs ([`run_batch`]) on a 1-thread pool over the same batch on all cores.
 
 use resodrive::bench::cases::{
-    COMPENSATED_CASE, DRIVES, LAWS, case_stage, case_trajectories, compensated_case_stage,
+    COMPENSATED_CASE, DRIVES, LAWS, case_stage, case_stage_stepping, case_trajectories,
+    compensated_case_stage,
 };
 use resodrive::bench::{MonoAxis, concrete};
 use resodrive::core::{Error, Real};
@@ -58,6 +64,30 @@ pub struct Args {
     /// instruction counts under callgrind: the same work every time).
     #[arg(long)]
     pub cycles: Option<u64>,
+    /// The motors' substep grid in every case: `fixed` (the stage's 256 substeps a cycle,
+    /// the reference path) or `envelope` (as few as the averaged contact's envelopes need,
+    /// `stepping = "envelope"`).
+    #[arg(long, value_enum, default_value_t = SteppingArg::Fixed)]
+    pub stepping: SteppingArg,
+}
+
+/// `--stepping`: the resonant plate's `stepping` key in every case.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SteppingArg {
+    /// `stepping = "fixed"`.
+    Fixed,
+    /// `stepping = "envelope"`.
+    Envelope,
+}
+
+impl SteppingArg {
+    fn key(self) -> &'static str {
+        match self {
+            Self::Fixed => "fixed",
+            Self::Envelope => "envelope",
+        }
+    }
 }
 
 /// Default commanded velocity [mm/s]: the long, slow experiments (0.001 mm/s).
@@ -72,14 +102,21 @@ pub struct CaseResult {
     pub servo_steps_per_s: Real,
     /// Simulated time over wall time.
     pub realtime_factor: Real,
-    /// Wall time per servo cycle over the substeps per cycle [ns] (all axes of the stage
-    /// and its rigid stack together).
+    /// Wall time per servo cycle [ns] (all axes of the stage and its rigid stack together):
+    /// the figure to compare across steppings.
+    pub ns_per_servo_step: Real,
+    /// Mean substeps an axis takes per servo cycle (the stage's `substeps` on the fixed
+    /// grid; fewer with `--stepping envelope`).
+    pub substeps_per_cycle: Real,
+    /// Wall time per servo cycle over [`Self::substeps_per_cycle`] [ns].
     pub ns_per_substep: Real,
 }
 
 /// The `--json` document.
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
+    /// The substep grid of every case (`--stepping`).
+    pub stepping: SteppingArg,
     /// Every case, in a fixed order.
     pub cases: Vec<CaseResult>,
     /// single_axis/lugre/dsdf: stage-file (trait object) path time over monomorphized time.
@@ -164,13 +201,39 @@ fn median(values: &mut [Real]) -> Real {
     }
 }
 
-fn case_result(name: String, stage: &StageConfig, steps_per_s: Real) -> CaseResult {
+fn case_result(
+    name: String,
+    stage: &StageConfig,
+    steps_per_s: Real,
+    substeps_per_cycle: Real,
+) -> CaseResult {
     CaseResult {
         name,
         servo_steps_per_s: steps_per_s,
         realtime_factor: steps_per_s / stage.servo_rate_hz,
-        ns_per_substep: 1e9 / (steps_per_s * Real::from(stage.substeps)),
+        ns_per_servo_step: 1e9 / steps_per_s,
+        substeps_per_cycle,
+        ns_per_substep: 1e9 / (steps_per_s * substeps_per_cycle),
     }
+}
+
+/// Servo cycles over which [`substeps_per_cycle`] averages: 0.1 s at 20 kHz, past the
+/// controller's first transient.
+const SUBSTEP_COUNT_CYCLES: u64 = 2000;
+
+/// Mean substeps per axis and servo cycle of `engine` over [`SUBSTEP_COUNT_CYCLES`] cycles
+/// (a motor reporting 0 took the clock's).
+fn substeps_per_cycle(mut engine: Engine, clock_substeps: u32) -> Real {
+    let (mut sum, mut count) = (0u64, 0u64);
+    for _ in 0..SUBSTEP_COUNT_CYCLES {
+        engine.step(&mut ());
+        for axis in engine.axes() {
+            let n = axis.output.substeps;
+            sum += u64::from(if n == 0 { clock_substeps } else { n });
+            count += 1;
+        }
+    }
+    sum as Real / count.max(1) as Real
 }
 
 /// How every measurement of a `bench` run goes: the commanded velocity [m/s], the
@@ -321,9 +384,13 @@ pub fn run(args: Args) -> Result<(), Error> {
         }
     };
     say(format!(
-        "resodrive bench: {} s per case, median of {reps}, {} mm/s",
-        args.seconds, args.velocity_mm_s
+        "resodrive bench: {} s per case, median of {reps}, {} mm/s, {} stepping",
+        args.seconds,
+        args.velocity_mm_s,
+        args.stepping.key()
     ));
+    // The fixed grid is every stage's own: no override, the cases as they always were.
+    let stepping = (args.stepping != SteppingArg::Fixed).then(|| args.stepping.key());
 
     let wanted = |name: &str| args.only.as_deref().is_none_or(|p| name.starts_with(p));
     // Warm the machine up first (the first case otherwise runs 30 % slow here: clock ramp,
@@ -346,11 +413,16 @@ pub fn run(args: Args) -> Result<(), Error> {
                 Engine::without_stack(&stage, traj.clone(), 0)
             }
         };
-        let r = rate(reps, each, make, |e| e.step(&mut ()));
-        let c = case_result(name, &stage, r);
+        let r = rate(reps, each, &make, |e| e.step(&mut ()));
+        let c = case_result(name, &stage, r, substeps_per_cycle(make(), stage.substeps));
         say(format!(
-            "  {:<32} {:>10.0} steps/s {:>7.1}× real time {:>7.2} ns/substep",
-            c.name, c.servo_steps_per_s, c.realtime_factor, c.ns_per_substep
+            "  {:<32} {:>10.0} steps/s {:>7.1}× real time {:>8.1} ns/servo step {:>6.1} substeps {:>7.2} ns/substep",
+            c.name,
+            c.servo_steps_per_s,
+            c.realtime_factor,
+            c.ns_per_servo_step,
+            c.substeps_per_cycle,
+            c.ns_per_substep
         ));
         cases.push(c);
     };
@@ -361,16 +433,20 @@ pub fn run(args: Args) -> Result<(), Error> {
                 // A lone horizontal axis: the rigid stack's loads are static (the same
                 // numbers either way, `stack_single_axis` test), so the engine runs
                 // without it.
-                measure(name, case_stage(&single, law, drive)?, false);
+                measure(
+                    name,
+                    case_stage_stepping(&single, law, drive, stepping)?,
+                    false,
+                );
             }
         }
     }
     if wanted(COMPENSATED_CASE) {
-        let stage = compensated_case_stage(&single, "lugre", "dsdf")?;
+        let stage = compensated_case_stage(&single, "lugre", "dsdf", stepping)?;
         measure(COMPENSATED_CASE.into(), stage, false);
     }
     if wanted("xy_stage/lugre/dsdf") {
-        let stage = case_stage(&xy, "lugre", "dsdf")?;
+        let stage = case_stage_stepping(&xy, "lugre", "dsdf", stepping)?;
         measure("xy_stage/lugre/dsdf".into(), stage, true);
     }
 
@@ -396,6 +472,7 @@ pub fn run(args: Args) -> Result<(), Error> {
     };
 
     let report = Report {
+        stepping: args.stepping,
         cases,
         dispatch_overhead,
         parallel_speedup,
