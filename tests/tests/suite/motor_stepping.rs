@@ -169,3 +169,65 @@ proptest! {
         }
     }
 }
+
+/// How far a preset's `run --json` metric may move between the grids: (metric, relative
+/// bound, absolute bound in the metric's unit); the larger of the two applies.
+///
+/// The error, velocity and frequency metrics hold the 1 % (or 0.1 nm). Two do not,
+/// and their bounds are what was measured (docs/performance.md, "Envelope stepping"):
+/// under the Coulomb contact with DSDF the slider sticks and slips inside every servo cycle,
+/// and the coarse grid moves those events by up to a coarse substep, which changes the
+/// velocity's slow variation (`velocity_ripple`: 2–7 % on the presets, against 0.4–1.4 %
+/// between seeds) and can shift the count of stick→slip onsets by one in five or six cycles
+/// (`stick_slip_rad_s`: 25 133 against 20 944 rad/s). The noise level moves by up to 0.3 dB.
+const METRIC_BOUNDS: &[(&str, Real, Real)] = &[
+    ("max_abs_error_nm", 0.01, 0.1),
+    ("rms_error_nm", 0.01, 0.1),
+    ("mean_velocity_mm_s", 0.01, 1e-6),
+    ("dominant_rad_s", 0.01, 0.0),
+    ("noise_level_db", 0.0, 0.5),
+    ("velocity_ripple", 0.10, 0.0),
+    ("stick_slip_rad_s", 0.25, 0.0),
+];
+
+#[test]
+fn the_presets_metrics_agree_on_both_grids() {
+    use super::common::{resodrive_json, workspace_root};
+    for (file, axes) in [
+        ("piline-single-axis.toml", &["x"][..]),
+        ("piline-two-source.toml", &["x"]),
+        ("u781-xy.toml", &["x", "y"]),
+        ("rotary-stage.toml", &["theta"]),
+    ] {
+        let stage = workspace_root().join("stages").join(file);
+        let stage = stage.to_str().expect("a UTF-8 path");
+        let mut args = vec!["run", stage, "--duration-s", "0.5", "--json"];
+        let fixed = resodrive_json(&args);
+        let sets: Vec<String> = axes
+            .iter()
+            .map(|a| format!("{a}.motor.stepping=envelope"))
+            .collect();
+        for set in &sets {
+            args.extend(["--set", set]);
+        }
+        let envelope = resodrive_json(&args);
+        for axis in axes {
+            for &(metric, rel, abs) in METRIC_BOUNDS {
+                let (a, b) = (
+                    &fixed["axes"][axis][metric],
+                    &envelope["axes"][axis][metric],
+                );
+                if a.is_null() || b.is_null() {
+                    assert_eq!(a, b, "{file} {axis}.{metric}: one grid has none");
+                    continue;
+                }
+                let (a, b) = (a.as_f64().expect("a number"), b.as_f64().expect("a number"));
+                let bound = (rel * a.abs()).max(abs);
+                assert!(
+                    (a - b).abs() <= bound,
+                    "{file} {axis}.{metric}: fixed {a} envelope {b} (bound {bound})"
+                );
+            }
+        }
+    }
+}
