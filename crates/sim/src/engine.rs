@@ -324,10 +324,10 @@ impl Engine {
     /// 4. the motor model integrates N_sub substeps of motor force, contact and guide
     ///    friction, slider and vibrator, under the load the stack gave for this cycle;
     ///
-    /// then 5. one rapier step: the stack takes every joint's motion over the cycle and
-    /// answers each axis' load for the next cycle ([`Stack::step`]); 6. hands the cycle's
-    /// frames to `sink`. Allocates nothing itself; rapier's step makes a few small
-    /// allocations per call (see [`crate::stack`]).
+    /// then 5. the rigid stack takes every joint's motion over the cycle and answers each
+    /// axis' load for the next cycle ([`Stack::step`]; rapier itself steps only when a pose
+    /// is read); 6. hands the cycle's frames to `sink`. Allocates nothing itself; rapier's
+    /// step makes a few small allocations when it runs (see [`crate::stack`]).
     pub fn step<S: TraceSink + ?Sized>(&mut self, sink: &mut S) {
         let k = self.cycle;
         let period = self.clock.servo_period_s();
@@ -383,7 +383,7 @@ impl Engine {
             };
         }
         self.cycle += 1;
-        // 5. One rapier step: loads for the next cycle.
+        // 5. The rigid stack: loads for the next cycle.
         if let Some(stack) = &mut self.stack {
             let t_next_mid = self.clock.cycle_start_s(self.cycle) + 0.5 * period;
             stack.step(t_next_mid, &self.joints);

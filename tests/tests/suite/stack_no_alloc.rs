@@ -1,10 +1,9 @@
-//! Allocation in the servo step. Without the rigid stack the XY servo step allocates
-//! nothing after warm-up. With it, the stack's own arrays are sized at construction, and
-//! what remains is rapier 0.36's `PhysicsPipeline::step`: it takes its modified-bodies list
-//! with `mem::take` every step, so the next `bodies[handle]` access (setting the next
-//! kinematic pose) allocates it afresh, a few small allocations per step and no growth.
-//! The test counts with a global allocator: zero without the stack; with it, the same small
-//! number in every window (nothing accumulates).
+//! Allocation in the servo step. The XY servo step allocates nothing after warm-up, with
+//! or without the rigid stack: the stack's own arrays are sized at construction, and rapier
+//! steps only when a pose is read. Its `PhysicsPipeline::step` (0.36) takes its
+//! modified-bodies list with `mem::take` every step, so setting the next kinematic poses
+//! allocates it afresh: a few small allocations per read after servo steps, none for a
+//! second read. The test counts with a global allocator.
 
 use crate::alloc_support;
 use crate::stack_support;
@@ -14,7 +13,7 @@ use resodrive::sim::engine::Engine;
 use resodrive::sim::trajectory::circle_smooth;
 
 #[test]
-fn the_xy_servo_step_allocates_only_inside_rapier() {
+fn the_xy_servo_step_allocates_nothing_and_a_pose_read_steps_rapier_once() {
     alloc_support::assert_counting();
     let st = stack_support::stage("u781-xy.toml", &[]);
     let [x, y] = circle_smooth(0.5e-3, 0.5, [0.0, 0.0], 0.5);
@@ -29,11 +28,20 @@ fn the_xy_servo_step_allocates_only_inside_rapier() {
         n, 0,
         "{n} allocations in 2000 servo steps without the stack"
     );
-    let first = count(&mut stacked, &mut (), 1000);
-    let second = count(&mut stacked, &mut (), 1000);
-    assert_eq!(
-        first, second,
-        "rapier's allocations do not grow: {first} then {second}"
+    // Rapier steps only when a pose is read, so a run with the stack allocates nothing.
+    let n = count(&mut stacked, &mut (), 2000);
+    assert_eq!(n, 0, "{n} allocations in 2000 servo steps with the stack");
+    // Reading a pose takes rapier's one step to the latest poses (its few allocations),
+    // and a second read without a servo step in between takes none.
+    let stack = stacked.stack().expect("the stack");
+    let mut pose = Default::default();
+    let first = alloc_support::count_in(|| pose = stack.carriage_pose(0));
+    let mut again = Default::default();
+    let second = alloc_support::count_in(|| again = stack.carriage_pose(0));
+    assert!(
+        (1..=4).contains(&first),
+        "a few allocations in rapier's step: {first}"
     );
-    assert!(first <= 4 * 1000, "a few per step: {first} in 1000 steps");
+    assert_eq!(second, 0, "a second read steps nothing");
+    assert_eq!(pose, again);
 }
