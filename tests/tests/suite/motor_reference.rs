@@ -311,6 +311,28 @@ pub(super) fn waveform(c: &Case, k: usize, a_max: Real) -> Waveform {
     w
 }
 
+/// Cycle `k` of case `c` on `clock`: its mass, external force, guide load and travel.
+pub(super) fn cycle_input(c: &Case, clock: ServoClock, k: usize) -> CycleInput {
+    CycleInput {
+        clock,
+        cycle: k as u64,
+        moving_mass_kg: c.mass_kg,
+        external_force_n: c.external_n,
+        guide_normal_load_n: c.guide_load_n,
+        travel: c
+            .travel_m
+            .map_or(TravelLimits::UNLIMITED, TravelLimits::centred),
+    }
+}
+
+/// The slider at rest where case `c` starts: within its travel, or near 0 without one.
+pub(super) fn start_state(c: &Case) -> AxisState {
+    AxisState {
+        position_m: c.travel_m.map_or(c.start_m * 1e-6, |t| 0.5 * t * c.start_m),
+        velocity_m_s: 0.0,
+    }
+}
+
 /// Upper bounds on how much the drive law's force changes with the slider's position and
 /// velocity at these parameters, `(K_x [N/m], K_v [N s/m])`, for normal loads up to
 /// `load_n`: for K_x the bristle stiffness σ0 (LuGre, Dahl; Σk_i for GMS) and the friction
@@ -380,13 +402,7 @@ fn compare(c: &Case) -> Result<Worst, String> {
     let (mut d_fast, mut g_fast) = (drive_law(c), guide_law(c));
     let (mut d_quiet, mut g_quiet) = (drive_law(c), guide_law(c));
     let (mut d_ref, mut g_ref) = (drive_law(c), guide_law(c));
-    let travel = c
-        .travel_m
-        .map_or(TravelLimits::UNLIMITED, TravelLimits::centred);
-    let start = AxisState {
-        position_m: c.travel_m.map_or(c.start_m * 1e-6, |t| 0.5 * t * c.start_m),
-        velocity_m_s: 0.0,
-    };
+    let start = start_state(c);
     let (mut s_fast, mut s_quiet, mut s_ref) = (start, start, start);
     let a_max = fast.max_amplitude_n;
     let scale_f = a_max + 2.0 * fast.preload_n + c.external_n.abs();
@@ -410,14 +426,7 @@ fn compare(c: &Case) -> Result<Worst, String> {
     let mut worst = Worst::default();
     for k in 0..CYCLES {
         let w = waveform(c, k, a_max);
-        let input = CycleInput {
-            clock,
-            cycle: k as u64,
-            moving_mass_kg: c.mass_kg,
-            external_force_n: c.external_n,
-            guide_normal_load_n: c.guide_load_n,
-            travel,
-        };
+        let input = cycle_input(c, clock, k);
         let (mut f_fast, mut f_ref) = (Frames::default(), Frames::default());
         // Each substep's start state in the two loops (the last frame's end state), and the
         // guide friction's difference at the last substep (the drive law reads it; 0 at a

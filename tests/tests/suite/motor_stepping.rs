@@ -23,12 +23,12 @@
 //! motor_stepping --nocapture`, the worst ratio to each bound): see docs/performance.md,
 //! "Envelope stepping".
 
-use super::motor_reference::{CYCLES, Case, case, drive_law, guide_law, motor, waveform};
-use proptest::prelude::*;
-use resodrive::core::{AxisState, Real, ServoClock};
-use resodrive::motor::{
-    Contacts, CycleInput, MotorModel, NormalLoad, ResonantPlate, Stepping, TravelLimits,
+use super::motor_reference::{
+    CYCLES, Case, case, cycle_input, drive_law, guide_law, motor, start_state, waveform,
 };
+use proptest::prelude::*;
+use resodrive::core::{Real, ServoClock};
+use resodrive::motor::{Contacts, MotorModel, NormalLoad, ResonantPlate, Stepping};
 
 /// Fraction of the one-substep event shift `(F/m)·h_c` (velocity) and `(F/m)·h_c·T`
 /// (position) that one cycle's difference may reach (see the module docs).
@@ -56,27 +56,14 @@ fn compare(c: &Case) -> Result<Worst, String> {
         .validate(&clock)
         .map_err(|e| format!("invalid motor: {e:?}"))?;
     let (mut d, mut g) = (drive_law(c), guide_law(c));
-    let travel = c
-        .travel_m
-        .map_or(TravelLimits::UNLIMITED, TravelLimits::centred);
-    let mut s = AxisState {
-        position_m: c.travel_m.map_or(c.start_m * 1e-6, |t| 0.5 * t * c.start_m),
-        velocity_m_s: 0.0,
-    };
+    let mut s = start_state(c);
     let a_max = fixed.max_amplitude_n;
     let scale_f = a_max + 2.0 * fixed.preload_n + c.external_n.abs();
     let period = clock.servo_period_s();
     let mut worst = Worst::default();
     for k in 0..CYCLES {
         let w = waveform(c, k, a_max);
-        let input = CycleInput {
-            clock,
-            cycle: k as u64,
-            moving_mass_kg: c.mass_kg,
-            external_force_n: c.external_n,
-            guide_normal_load_n: c.guide_load_n,
-            travel,
-        };
+        let input = cycle_input(c, clock, k);
         let mut coarse = fixed.clone();
         coarse.stepping = Stepping::Envelope;
         let (mut dc, mut gc) = (d.clone(), g.clone());
