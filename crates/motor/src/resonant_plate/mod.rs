@@ -438,8 +438,8 @@ struct Run<'a, D: FrictionLaw + ?Sized, G: FrictionLaw + ?Sized> {
 impl ResonantPlate {
     /// The plate's channels ([`MotorModel::signals`]): `vibrator_angle_rad` (slot 0), the
     /// rocking angle θ [rad], and `vibrator_tip_velocity_m_s` (slot 1), the cycle mean of
-    /// the tip velocity θ̇·l/2 [m/s], its noise signal. Names and descriptions are the
-    /// records' keys and schema texts as they have always been, so existing files compare.
+    /// the tip velocity θ̇·l/2 [m/s], its noise signal. The names are the records' keys as
+    /// they have always been, so existing files compare.
     pub const SIGNALS: &'static Signals = &Signals {
         channels: &[
             Channel {
@@ -451,7 +451,7 @@ impl ResonantPlate {
             Channel {
                 name: "vibrator_tip_velocity_m_s",
                 unit: "m/s",
-                description: "Vibrator tip velocity at the end of the cycle",
+                description: "Vibrator tip velocity, mean over the cycle (rocking angle change over the period times l/2)",
                 substep: None,
             },
         ],
