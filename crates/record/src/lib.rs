@@ -24,6 +24,7 @@ mod error;
 mod layout;
 mod live;
 mod mcap_sink;
+mod mcap_writer;
 mod messages;
 mod recover;
 pub mod schemas;
@@ -36,8 +37,8 @@ pub use error::{RecordError, RecordResult};
 pub use layout::{LayoutView, foxglove_layout};
 pub use live::{LiveConfig, LiveSink};
 pub use mcap_sink::{
-    DEFAULT_ZSTD_LEVEL, FLUSH_EVERY_CYCLES, METADATA_NAME, METRICS_TOPIC, McapConfig, McapSink,
-    RunInfo, TF_TOPIC, ZSTD_LEVELS, servo_topic, substep_topic,
+    DEFAULT_CHUNK_SIZE_BYTES, DEFAULT_ZSTD_LEVEL, FLUSH_EVERY_CYCLES, METADATA_NAME, METRICS_TOPIC,
+    McapConfig, McapSink, RunInfo, TF_TOPIC, ZSTD_LEVELS, servo_topic, substep_topic,
 };
 pub use messages::time_ns;
 pub use recover::{RecoverReport, recover_mcap};

@@ -1,15 +1,14 @@
 //! The MCAP trace: what Foxglove and the `mcap` readers open.
 
 use crate::chain::{ChainFrames, KinematicChain};
+use crate::mcap_writer::{ChunkOptions, ChunkedWriter};
 use crate::messages::{self, Stamp, time_ns};
 use crate::schemas::{self, MetricsKind};
 use crate::{RecordError, RecordResult};
-use mcap::records::{MessageHeader, Metadata};
-use mcap::{Compression, WriteOptions, Writer};
 use resodrive_core::{AxisFrame, Real, Signals, SubstepFrame, TraceSink};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::io::{Seek, Write};
+use std::io::Write;
 
 /// Name of the metadata record that describes the run.
 pub const METADATA_NAME: &str = "resodrive";
@@ -79,6 +78,9 @@ pub struct McapConfig {
     pub metrics: MetricsKind,
 }
 
+/// Default of [`McapConfig::chunk_size_bytes`]: 1 MiB, the `mcap` crate's default.
+pub const DEFAULT_CHUNK_SIZE_BYTES: u64 = 1024 * 1024;
+
 /// Default of [`McapConfig::zstd_level`].
 pub const DEFAULT_ZSTD_LEVEL: i32 = 1;
 
@@ -98,7 +100,7 @@ impl Default for McapConfig {
             tf_every: 20,
             zstd_level: DEFAULT_ZSTD_LEVEL,
             compression_threads: 0,
-            chunk_size_bytes: WriteOptions::DEFAULT_CHUNK_SIZE,
+            chunk_size_bytes: DEFAULT_CHUNK_SIZE_BYTES,
             flush_every_cycles: FLUSH_EVERY_CYCLES,
             metrics: MetricsKind::Run,
         }
@@ -140,12 +142,15 @@ struct AxisChannels {
 /// the metadata record `resodrive` ([`RunInfo`]) comes first.
 ///
 /// Same inputs give the same bytes: no clock is read, channels and schemas are added in a
-/// fixed order, floats print shortest round-trip (zmij, as serde_json prints them), the zstd thread count is fixed.
+/// fixed order, floats print shortest round-trip (zmij, as serde_json prints them), the zstd
+/// thread count is fixed. The bytes are those the `mcap` crate's writer (0.26) writes for the
+/// same records; the memory is not: the chunk indexes wait for the summary in a temporary
+/// file, so what the sink holds does not grow with the length of the run.
 /// A write error is kept and returned by [`McapSink::finish`] (see [`McapSink::error`]); later
 /// frames are dropped. Dropping the sink without `finish` still closes the file validly
 /// (summary and footer, no metrics), so an interrupted run leaves a readable file.
-pub struct McapSink<W: Write + Seek> {
-    writer: Option<Writer<W>>,
+pub struct McapSink<W: Write> {
+    writer: Option<ChunkedWriter<W>>,
     buf: Vec<u8>,
     axes: Vec<AxisChannels>,
     substep_every: u64,
@@ -160,7 +165,7 @@ pub struct McapSink<W: Write + Seek> {
     error: Option<RecordError>,
 }
 
-impl<W: Write + Seek> McapSink<W> {
+impl<W: Write> McapSink<W> {
     /// Starts the file on `writer` (wrap a `File` in a `BufWriter`): header, schemas,
     /// channels for every axis of `chain` (its axes in stage order, which is the order of
     /// the frames the engine hands to [`TraceSink::servo`]), and the metadata record `run`.
@@ -182,16 +187,15 @@ impl<W: Write + Seek> McapSink<W> {
                 ZSTD_LEVELS.end()
             )));
         }
-        let options = WriteOptions::new()
-            .compression(Some(Compression::Zstd))
-            // mcap hands the level to zstd as `level as i32`, so a negative level (zstd's
-            // fast levels) passes through the u32 unchanged.
-            .compression_level(config.zstd_level as u32)
-            .compression_threads(config.compression_threads)
-            .chunk_size(Some(config.chunk_size_bytes.max(1)))
-            .profile("")
-            .library(format!("resodrive {} (mcap-rust)", run.version));
-        let mut w = Writer::with_options(writer, options)?;
+        let options = ChunkOptions {
+            zstd_level: config.zstd_level,
+            zstd_threads: config.compression_threads,
+            chunk_size_bytes: config.chunk_size_bytes.max(1),
+        };
+        // The library name keeps "mcap-rust": the files are byte for byte what that writer
+        // wrote for the same run.
+        let library = format!("resodrive {} (mcap-rust)", run.version);
+        let mut w = ChunkedWriter::new(writer, "", &library, options)?;
         // Metadata first: outside any chunk, so schemas, channels and messages share chunks.
         let metadata = BTreeMap::from([
             ("stage".to_owned(), run.stage_toml.clone()),
@@ -199,13 +203,10 @@ impl<W: Write + Seek> McapSink<W> {
             ("version".to_owned(), run.version.clone()),
             ("seed".to_owned(), run.seed.to_string()),
         ]);
-        w.write_metadata(&Metadata {
-            name: METADATA_NAME.to_owned(),
-            metadata,
-        })?;
+        w.write_metadata(METADATA_NAME, &metadata)?;
 
         let no_metadata = BTreeMap::new();
-        let json_schema = |w: &mut Writer<W>, name: &str, text: &str| {
+        let json_schema = |w: &mut ChunkedWriter<W>, name: &str, text: &str| {
             w.add_schema(name, "jsonschema", text.as_bytes())
         };
         // One servo and one substep schema per axis, from its motor's channels (the writer
@@ -303,13 +304,8 @@ impl<W: Write + Seek> McapSink<W> {
             let written = serde_json::to_writer(&mut self.buf, &metrics)
                 .map_err(RecordError::from)
                 .and_then(|()| {
-                    let header = MessageHeader {
-                        channel_id: self.metrics_channel,
-                        sequence: 0,
-                        log_time: self.last_log_time_ns,
-                        publish_time: self.last_log_time_ns,
-                    };
-                    Ok(writer.write_to_known_channel(&header, &self.buf)?)
+                    let t = self.last_log_time_ns;
+                    Ok(writer.write_message(self.metrics_channel, 0, t, t, &self.buf)?)
                 });
             if let Err(e) = written {
                 self.error = Some(e);
@@ -326,31 +322,27 @@ impl<W: Write + Seek> McapSink<W> {
         Ok(inner)
     }
 
-    /// Writes the message in `self.buf` on `channel`, keeping the first error.
+    /// Writes a message on `channel` whose JSON `data` appends to the chunk, keeping the
+    /// first error.
     #[inline]
     fn emit(
-        writer: &mut Option<Writer<W>>,
+        writer: &mut Option<ChunkedWriter<W>>,
         error: &mut Option<RecordError>,
-        buf: &[u8],
         channel: u16,
         sequence: &mut u32,
         log_time: u64,
+        data: impl FnOnce(&mut Vec<u8>),
     ) {
         let Some(w) = writer else { return };
-        let header = MessageHeader {
-            channel_id: channel,
-            sequence: *sequence,
-            log_time,
-            publish_time: log_time,
-        };
+        let s = *sequence;
         *sequence = sequence.wrapping_add(1);
-        if let Err(e) = w.write_to_known_channel(&header, buf) {
+        if let Err(e) = w.write_message_with(channel, s, log_time, log_time, data) {
             *error = Some(e.into());
         }
     }
 }
 
-impl<W: Write + Seek> TraceSink for McapSink<W> {
+impl<W: Write> TraceSink for McapSink<W> {
     fn servo(&mut self, cycle: u64, t_s: Real, axes: &[AxisFrame]) {
         debug_assert_eq!(
             axes.len(),
@@ -363,28 +355,26 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
         let log_time = time_ns(t_s);
         self.last_log_time_ns = self.last_log_time_ns.max(log_time);
         for (channels, frame) in self.axes.iter_mut().zip(axes) {
-            self.buf.clear();
-            messages::write_servo(&mut self.buf, channels.signals, cycle, t_s, frame);
+            let signals = channels.signals;
             Self::emit(
                 &mut self.writer,
                 &mut self.error,
-                &self.buf,
                 channels.servo,
                 &mut channels.servo_sequence,
                 log_time,
+                |buf| messages::write_servo(buf, signals, cycle, t_s, frame),
             );
         }
         if self.tf_every > 0 && self.cycles.is_multiple_of(self.tf_every) {
             self.frames.update(axes);
-            self.buf.clear();
-            messages::write_frame_transforms(&mut self.buf, Stamp::from_ns(log_time), &self.frames);
+            let frames = &self.frames;
             Self::emit(
                 &mut self.writer,
                 &mut self.error,
-                &self.buf,
                 self.tf_channel,
                 &mut self.tf_sequence,
                 log_time,
+                |buf| messages::write_frame_transforms(buf, Stamp::from_ns(log_time), frames),
             );
         }
         self.cycles += 1;
@@ -425,20 +415,19 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
         }
         let log_time = time_ns(frame.t_s);
         self.last_log_time_ns = self.last_log_time_ns.max(log_time);
-        self.buf.clear();
-        messages::write_substep(&mut self.buf, channels.signals, frame);
+        let signals = channels.signals;
         Self::emit(
             &mut self.writer,
             &mut self.error,
-            &self.buf,
             channel,
             &mut channels.substep_sequence,
             log_time,
+            |buf| messages::write_substep(buf, signals, frame),
         );
     }
 }
 
-impl<W: Write + Seek> Drop for McapSink<W> {
+impl<W: Write> Drop for McapSink<W> {
     /// Closes the file validly (summary, footer; no metrics) if [`McapSink::finish`] was not
     /// called, e.g. on a panic or an early return.
     fn drop(&mut self) {
