@@ -1,6 +1,8 @@
 //! Recovering a killed run's MCAP: the file as it was when the process died (SIGKILL, power
-//! loss) holds the header, the metadata and every chunk flushed so far, then a chunk cut off
-//! mid-write (its length still the writer's placeholder) and no summary or footer.
+//! loss) holds the header, the metadata and every chunk flushed so far, maybe part of the
+//! chunk being written when it died (the sink writes a chunk whole when it closes; a file of
+//! the `mcap` crate's writer has the chunk it was filling, its length still a placeholder),
+//! and no summary or footer.
 //! [`recover_mcap`] copies every complete chunk's schemas, channels and messages into a new,
 //! valid file (with summary and index), and stops at the first record that is cut off or
 //! does not decode.
