@@ -151,6 +151,13 @@ macro_rules! le {
 }
 le!(u8, u16, u32, u64);
 
+/// Appends `values` little-endian, one after the other.
+fn put_u64s(out: &mut Vec<u8>, values: &[u64]) {
+    for &v in values {
+        v.put(out);
+    }
+}
+
 /// Appends an MCAP string: u32 byte length, UTF-8 bytes.
 fn put_str(out: &mut Vec<u8>, s: &str) {
     (s.len() as u32).put(out);
@@ -487,9 +494,7 @@ impl<W: Write> ChunkedWriter<W> {
         let mut record = std::mem::take(&mut self.record);
         record.clear();
         let start = begin_record(&mut record, op::CHUNK);
-        start_time.put(&mut record);
-        end_time.put(&mut record);
-        chunk.size.put(&mut record);
+        put_u64s(&mut record, &[start_time, end_time, chunk.size]);
         uncompressed_crc.put(&mut record);
         put_str(&mut record, COMPRESSION);
         (compressed.len() as u64).put(&mut record);
@@ -526,10 +531,10 @@ impl<W: Write> ChunkedWriter<W> {
 
         record.clear();
         let start = begin_record(&mut record, op::CHUNK_INDEX);
-        start_time.put(&mut record);
-        end_time.put(&mut record);
-        chunk.start.put(&mut record);
-        chunk_length.put(&mut record);
+        put_u64s(
+            &mut record,
+            &[start_time, end_time, chunk.start, chunk_length],
+        );
         ((offsets.len() * 10) as u32).put(&mut record);
         for &(channel, offset) in &offsets {
             channel.put(&mut record);
@@ -735,6 +740,70 @@ mod tests {
         ])
     }
 
+    /// The calls of a writer that [`replay`] makes.
+    trait Target {
+        fn schema(&mut self, name: &str, data: &[u8]);
+        fn channel(&mut self, schema: u16, topic: &str);
+        fn message(&mut self, channel: u16, sequence: u32, t: u64, data: &[u8]);
+        fn flush(&mut self);
+    }
+
+    /// [`Target::schema`] and [`Target::channel`]: the same calls on both writers.
+    macro_rules! schema_and_channel {
+        () => {
+            fn schema(&mut self, name: &str, data: &[u8]) {
+                self.add_schema(name, "jsonschema", data).expect("schema");
+            }
+            fn channel(&mut self, schema: u16, topic: &str) {
+                self.add_channel(schema, topic, "json", &BTreeMap::new())
+                    .expect("channel");
+            }
+        };
+    }
+
+    impl Target for Writer<Cursor<Vec<u8>>> {
+        schema_and_channel!();
+        fn message(&mut self, channel: u16, sequence: u32, t: u64, data: &[u8]) {
+            let header = MessageHeader {
+                channel_id: channel,
+                sequence,
+                log_time: t,
+                publish_time: t,
+            };
+            self.write_to_known_channel(&header, data).expect("message");
+        }
+        fn flush(&mut self) {
+            Writer::flush(self).expect("flush");
+        }
+    }
+
+    impl Target for ChunkedWriter<Vec<u8>> {
+        schema_and_channel!();
+        fn message(&mut self, channel: u16, sequence: u32, t: u64, data: &[u8]) {
+            self.write_message(channel, sequence, t, t, data)
+                .expect("message");
+        }
+        fn flush(&mut self) {
+            ChunkedWriter::flush(self).expect("flush");
+        }
+    }
+
+    /// Makes the calls of [`calls`] on `w`, numbering the messages in order.
+    fn replay(w: &mut impl Target) {
+        let mut sequence = 0;
+        for call in calls() {
+            match call {
+                Call::Schema(name, data) => w.schema(name, &data),
+                Call::Channel(schema, topic) => w.channel(schema, &topic),
+                Call::Message(channel, t, data) => {
+                    w.message(channel, sequence, t, &data);
+                    sequence += 1;
+                }
+                Call::Flush => w.flush(),
+            }
+        }
+    }
+
     fn with_mcap_crate(level: i32, chunk_size: u64) -> Vec<u8> {
         let options = WriteOptions::new()
             .compression(Some(Compression::Zstd))
@@ -749,30 +818,7 @@ mod tests {
             metadata: metadata(),
         })
         .expect("metadata");
-        let none = BTreeMap::new();
-        let mut sequence = 0;
-        for call in calls() {
-            match call {
-                Call::Schema(name, data) => {
-                    w.add_schema(name, "jsonschema", &data).expect("schema");
-                }
-                Call::Channel(schema, topic) => {
-                    w.add_channel(schema, &topic, "json", &none)
-                        .expect("channel");
-                }
-                Call::Message(channel, t, data) => {
-                    let header = MessageHeader {
-                        channel_id: channel,
-                        sequence,
-                        log_time: t,
-                        publish_time: t,
-                    };
-                    sequence += 1;
-                    w.write_to_known_channel(&header, &data).expect("message");
-                }
-                Call::Flush => w.flush().expect("flush"),
-            }
-        }
+        replay(&mut w);
         w.finish().expect("finish");
         w.into_inner().into_inner()
     }
@@ -786,25 +832,7 @@ mod tests {
         let mut w = ChunkedWriter::new(Vec::new(), "", "test", options).expect("writer");
         w.write_metadata("resodrive", &metadata())
             .expect("metadata");
-        let none = BTreeMap::new();
-        let mut sequence = 0;
-        for call in calls() {
-            match call {
-                Call::Schema(name, data) => {
-                    w.add_schema(name, "jsonschema", &data).expect("schema");
-                }
-                Call::Channel(schema, topic) => {
-                    w.add_channel(schema, &topic, "json", &none)
-                        .expect("channel");
-                }
-                Call::Message(channel, t, data) => {
-                    w.write_message(channel, sequence, t, t, &data)
-                        .expect("message");
-                    sequence += 1;
-                }
-                Call::Flush => w.flush().expect("flush"),
-            }
-        }
+        replay(&mut w);
         w.finish().expect("finish");
         assert!(w.finish().is_err(), "a finished file takes nothing more");
         w.into_inner()
