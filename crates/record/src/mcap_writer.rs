@@ -212,7 +212,15 @@ impl<W: Write> ChunkedWriter<W> {
             message_counts: BTreeMap::new(),
             bounds: None,
             chunk_count: 0,
-            chunk_indexes: BufWriter::new(tempfile::tempfile()?),
+            chunk_indexes: BufWriter::new(tempfile::tempfile().map_err(|e| {
+                io::Error::new(
+                    e.kind(),
+                    format!(
+                        "creating the MCAP chunk index's temporary file in {}: {e}",
+                        std::env::temp_dir().display()
+                    ),
+                )
+            })?),
             metadata_indexes: Vec::new(),
             stopped: None,
         };
