@@ -2,7 +2,8 @@
 //! binary, so the process's peak resident memory is this test's alone.
 //!
 //! Chunks of 1 byte make every servo message a chunk of its own, so 40 000 cycles close as
-//! many chunks as a one-axis `run --mcap` of half an hour. The sink's peak memory after them
+//! many chunks as a one-axis `run --mcap` of over half an hour (1 MiB chunks, 15 to 20 a
+//! simulated second). The sink's peak memory after them
 //! must be that after the first 4 000 chunks, within a small margin; the `mcap` crate's
 //! writer, on the same messages, is measured too, to show the measure sees a per-chunk cost.
 
