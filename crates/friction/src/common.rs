@@ -49,6 +49,30 @@ macro_rules! coefficient_accessors {
 }
 pub(crate) use coefficient_accessors;
 
+/// [`FrictionLaw::reset`](crate::FrictionLaw::reset),
+/// [`FrictionLaw::state`](crate::FrictionLaw::state) (1 stuck, 0 sliding) and
+/// [`FrictionLaw::holding_capacity_n`](crate::FrictionLaw::holding_capacity_n) of a law that
+/// steps with [`karnopp_step`] and keeps `stuck: bool` and `mu_static` in fields.
+macro_rules! karnopp_state {
+    () => {
+        fn reset(&mut self) {
+            self.stuck = false;
+        }
+
+        fn state(&self) -> Real {
+            if self.stuck { 1.0 } else { 0.0 }
+        }
+
+        // Karnopp at rest (`karnopp_step`): held while |applied| ≤ μs N, friction = applied,
+        // and the only state, `stuck`, is already true after one held step.
+        #[inline(always)]
+        fn holding_capacity_n(&self, normal_load_n: Real) -> Option<Real> {
+            (normal_load_n > 0.0).then_some(self.mu_static * normal_load_n)
+        }
+    };
+}
+pub(crate) use karnopp_state;
+
 /// The Stribeck level `g(|v|) = F_c + (F_s − F_c)·exp(−(|v|/v_s)^δ)` [N] (no viscous part)
 /// of a law whose `$law` holds `mu_static`, `mu_dynamic`, `stribeck_velocity_m_s` and
 /// `stribeck_exponent`, at speed `$speed` [m/s] and normal load `$load` [N]
@@ -253,10 +277,7 @@ pub(crate) fn karnopp_step(
                 stuck: true,
             };
         }
-        return ContactOutput {
-            friction_force_n: breakaway_n.copysign(applied),
-            stuck: false,
-        };
+        return ContactOutput::unstuck(breakaway_n.copysign(applied));
     }
     let friction = sliding(v);
     // `dt/m` is a constant of the run: one division the compiler hoists out of a substep loop
@@ -274,15 +295,11 @@ pub(crate) fn karnopp_step(
         // Fraction of the step before the zero crossing; (friction − applied) has the sign of
         // v and |·| ≥ m|v|/dt here, so τ ∈ (0, 1].
         let tau = (v * input.mass_kg / ((friction - applied) * input.dt_s)).clamp(0.0, 1.0);
-        return ContactOutput {
-            friction_force_n: tau * friction + (1.0 - tau) * breakaway_n.copysign(applied),
-            stuck: false,
-        };
+        return ContactOutput::unstuck(
+            tau * friction + (1.0 - tau) * breakaway_n.copysign(applied),
+        );
     }
-    ContactOutput {
-        friction_force_n: friction,
-        stuck: false,
-    }
+    ContactOutput::unstuck(friction)
 }
 
 /// Checks the common keys `mu_static`, `mu_dynamic`, `sigma2_n_s_per_m` and `μs ≥ μd`.

@@ -1,6 +1,6 @@
 //! Coulomb friction with stiction and Karnopp-style exact stick.
 
-use crate::common::{coefficient_accessors, karnopp_step, validate_common};
+use crate::common::{coefficient_accessors, karnopp_state, karnopp_step, validate_common};
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};
 use serde::{Deserialize, Serialize};
@@ -85,18 +85,5 @@ impl FrictionLaw for Coulomb {
         validate_common(self.mu_static, self.mu_dynamic, self.sigma2_n_s_per_m)
     }
 
-    fn reset(&mut self) {
-        self.stuck = false;
-    }
-
-    fn state(&self) -> Real {
-        if self.stuck { 1.0 } else { 0.0 }
-    }
-
-    // Karnopp at rest (`karnopp_step`): held while |applied| ≤ μs N, friction = applied,
-    // and the only state, `stuck`, is already true after one held step.
-    #[inline(always)]
-    fn holding_capacity_n(&self, normal_load_n: Real) -> Option<Real> {
-        (normal_load_n > 0.0).then_some(self.mu_static * normal_load_n)
-    }
+    karnopp_state!();
 }

@@ -96,20 +96,14 @@ impl FrictionLaw for Dahl {
             } else {
                 0.0
             };
-            return ContactOutput {
-                friction_force_n: viscous,
-                stuck: false,
-            };
+            return ContactOutput::unstuck(viscous);
         }
         let sigma0 = self.sigma0_n_per_m;
         let z = limit(self.z, f_coulomb / sigma0);
         let v = input.velocity_m_s;
         if v == 0.0 {
             self.z = z;
-            return ContactOutput {
-                friction_force_n: sigma0 * z,
-                stuck: false,
-            };
+            return ContactOutput::unstuck(sigma0 * z);
         }
         // Travel over the step in units of the presliding length F_c/σ0.
         let travel = sigma0 * v.abs() * input.dt_s / f_coulomb;
@@ -133,10 +127,7 @@ impl FrictionLaw for Dahl {
             (z_end, 0.5 * (z + z_end))
         };
         self.z = z_end;
-        ContactOutput {
-            friction_force_n: sigma0 * z_mean + self.sigma2_n_s_per_m * v,
-            stuck: false,
-        }
+        ContactOutput::unstuck(sigma0 * z_mean + self.sigma2_n_s_per_m * v)
     }
 
     fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {

@@ -189,10 +189,7 @@ impl FrictionLaw for Gms {
             force += k * dir * u_mean + damping * (dir * du) / h;
             *z = z_end;
         }
-        ContactOutput {
-            friction_force_n: force + p.sigma2_n_s_per_m * v,
-            stuck: false,
-        }
+        ContactOutput::unstuck(force + p.sigma2_n_s_per_m * v)
     }
 
     fn steady_state(&self, velocity_m_s: Real, normal_load_n: Real) -> Real {

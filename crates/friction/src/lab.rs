@@ -222,6 +222,49 @@ fn first_step(trace: &[TracePoint], counts: &[u64]) -> Real {
         .map_or(1e-6, |(pair, n)| (pair[1].t_s - pair[0].t_s) / *n as Real)
 }
 
+/// One interval of a trace between consecutive rows, cut into `substeps` equal steps.
+#[derive(Clone, Copy, Debug)]
+struct Segment {
+    /// The row it starts at.
+    start: TracePoint,
+    /// The row it ends at.
+    end: TracePoint,
+    /// Internal steps across it (0 for an interval of zero length).
+    substeps: u64,
+    /// Length of each internal step [s].
+    step_s: Real,
+}
+
+impl Segment {
+    /// The step length [s] this segment used (0 if it took none).
+    fn used_step_s(&self) -> Real {
+        if self.substeps > 0 { self.step_s } else { 0.0 }
+    }
+    /// The midpoint of each internal step, as a fraction of the segment in (0, 1).
+    fn midpoints(&self) -> impl Iterator<Item = Real> {
+        let n = self.substeps;
+        (0..n).map(move |j| (j as Real + 0.5) / n as Real)
+    }
+    /// The time [s] at fraction `s` of the segment.
+    fn time_at(&self, s: Real) -> Real {
+        self.start.t_s + s * (self.end.t_s - self.start.t_s)
+    }
+    /// The trace's value at fraction `s` of the segment (linear between the rows).
+    fn value_at(&self, s: Real) -> Real {
+        self.start.value + (self.end.value - self.start.value) * s
+    }
+}
+
+/// The trace's segments, with `counts` internal steps each (from [`substeps`]).
+fn segments<'a>(trace: &'a [TracePoint], counts: &'a [u64]) -> impl Iterator<Item = Segment> + 'a {
+    trace.windows(2).zip(counts).map(|(pair, &n)| Segment {
+        start: pair[0],
+        end: pair[1],
+        substeps: n,
+        step_s: (pair[1].t_s - pair[0].t_s) / n.max(1) as Real,
+    })
+}
+
 /// Rows waiting for the mean force of the step after them: (row, mean of the step before).
 struct Centering {
     pending: Vec<(usize, Option<Real>)>,
@@ -411,18 +454,15 @@ pub fn imposed_velocity(
         },
         |r, f| rows[r].friction_n = f,
     );
-    for (i, pair) in trace.windows(2).enumerate() {
-        let (a, b) = (pair[0], pair[1]);
-        let n = counts[i];
-        let h = (b.t_s - a.t_s) / n.max(1) as Real;
-        step_s = Real::max(step_s, if n > 0 { h } else { 0.0 });
-        for j in 0..n {
-            let s = (j as Real + 0.5) / n as Real;
-            let v = a.value + (b.value - a.value) * s;
+    for segment in segments(trace, &counts) {
+        let (b, h) = (segment.end, segment.step_s);
+        step_s = Real::max(step_s, segment.used_step_s());
+        for s in segment.midpoints() {
+            let v = segment.value_at(s);
             let f = law
                 .step(&kinematic_input(v, normal_load_n, h))
                 .friction_force_n;
-            check_finite("friction", a.t_s + s * (b.t_s - a.t_s), &[f])?;
+            check_finite("friction", segment.time_at(s), &[f])?;
             centering.step(f, |r, f| rows[r].friction_n = f);
             steps += 1;
         }
@@ -522,17 +562,14 @@ pub fn imposed_force(
         || instantaneous(law, &at_rest(trace[0].value)),
         |r, f| rows[r].friction_n = f,
     );
-    for (i, pair) in trace.windows(2).enumerate() {
-        let (a, b) = (pair[0], pair[1]);
-        let n = counts[i];
-        let h = (b.t_s - a.t_s) / n.max(1) as Real;
-        step_s = Real::max(step_s, if n > 0 { h } else { 0.0 });
-        for j in 0..n {
-            let s = (j as Real + 0.5) / n as Real;
+    for segment in segments(trace, &counts) {
+        let (b, h) = (segment.end, segment.step_s);
+        step_s = Real::max(step_s, segment.used_step_s());
+        for s in segment.midpoints() {
             let input = ContactInput {
                 velocity_m_s: v,
                 normal_load_n,
-                applied_force_n: a.value + (b.value - a.value) * s,
+                applied_force_n: segment.value_at(s),
                 mass_kg,
                 dt_s: h,
             };
@@ -540,11 +577,7 @@ pub fn imposed_force(
             let v_next = out.velocity_after(&input);
             x += 0.5 * (v + v_next) * h;
             v = v_next;
-            check_finite(
-                "state",
-                a.t_s + s * (b.t_s - a.t_s),
-                &[x, v, out.friction_force_n],
-            )?;
+            check_finite("state", segment.time_at(s), &[x, v, out.friction_force_n])?;
             centering.step(out.friction_force_n, |r, f| rows[r].friction_n = f);
             steps += 1;
         }

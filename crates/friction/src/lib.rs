@@ -51,6 +51,16 @@ pub struct ContactOutput {
 }
 
 impl ContactOutput {
+    /// A friction force [N] with the contact not held stuck (`stuck = false`): sliding, or
+    /// at rest with a presliding force.
+    #[inline(always)]
+    pub fn unstuck(friction_force_n: Real) -> Self {
+        Self {
+            friction_force_n,
+            stuck: false,
+        }
+    }
+
     /// The velocity at the end of the step implied by this output for `input`
     /// (exactly 0 when stuck).
     #[inline]

@@ -242,10 +242,7 @@ impl LuGre {
         let z = self.z.clamp(-f_s / sigma0, f_s / sigma0);
         if v == 0.0 {
             self.z = z;
-            return ContactOutput {
-                friction_force_n: sigma0 * z,
-                stuck: false,
-            };
+            return ContactOutput::unstuck(sigma0 * z);
         }
         let stribeck = (v.abs() / self.stribeck_velocity_m_s).powf(self.stribeck_exponent);
         let g = f_c + (f_s - f_c) * (-stribeck).exp();
@@ -265,10 +262,7 @@ impl LuGre {
         let to_end = -(z_ss - z) * (-a).exp_m1(); // z⁺ − z = (z_ss − z)(1 − e^{−a})
         let to_mean = (z_ss - z) * a * psi; // z̄ − z
         self.z = z + to_end;
-        ContactOutput {
-            friction_force_n: sigma0 * (z + to_mean) + sigma1 * to_end / h + sigma2 * v,
-            stuck: false,
-        }
+        ContactOutput::unstuck(sigma0 * (z + to_mean) + sigma1 * to_end / h + sigma2 * v)
     }
 
     /// Sets the bristle deflection z [m] (e.g. to start a test from a loaded state).
@@ -312,10 +306,7 @@ impl FrictionLaw for LuGre {
         let v = input.velocity_m_s;
         if v == 0.0 {
             self.z = z;
-            return ContactOutput {
-                friction_force_n: sigma0 * z,
-                stuck: false,
-            };
+            return ContactOutput::unstuck(sigma0 * z);
         }
         let h = input.dt_s;
         let speed = v.abs();
@@ -332,10 +323,7 @@ impl FrictionLaw for LuGre {
             };
             if let Some(out) = self.slow_step(z, v, speed, excess, rate, h) {
                 self.z = out.0;
-                return ContactOutput {
-                    friction_force_n: out.1,
-                    stuck: false,
-                };
+                return ContactOutput::unstuck(out.1);
             }
         }
         let g = self.level(speed, n);
@@ -350,10 +338,7 @@ impl FrictionLaw for LuGre {
             + (self.sigma1_n_s_per_m / h) * to_end
             + self.sigma2_n_s_per_m * v;
         self.z = z + to_end;
-        ContactOutput {
-            friction_force_n: force,
-            stuck: false,
-        }
+        ContactOutput::unstuck(force)
     }
 
     coefficient_accessors!();

@@ -882,6 +882,27 @@ pub(super) fn axis_tag(plan: &Plan, axis: &str) -> String {
         format!("_{axis}")
     }
 }
+/// Each `--compare` drive of a case with its job index and output, in `--compare` order
+/// (`jobs` holds one job per compared drive).
+fn compared<'a>(
+    plan: &'a Plan,
+    outputs: &'a [JobOutput],
+    jobs: &'a [usize],
+) -> impl Iterator<Item = (&'a Drive, usize, &'a JobOutput)> {
+    plan.options
+        .compare
+        .iter()
+        .zip(jobs)
+        .map(|(d, &j)| (d, j, &outputs[j]))
+}
+
+/// The figure series of drive `d` from its job's output.
+fn drive_trace(d: &Drive, out: &JobOutput) -> DriveTrace {
+    DriveTrace {
+        drive: d.clone(),
+        trace: out.trace.clone(),
+    }
+}
 pub(super) fn force_figure(speed: &str, drive: &Drive) -> String {
     format!("force_{speed}_{}.png", drive.as_str())
 }
@@ -933,10 +954,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 figure: cv_figure(case.velocity_mm_s, &tag),
                 run: run_info(plan, &plan.jobs[j]),
             });
-            drives.push(DriveTrace {
-                drive: d.clone(),
-                trace: first.trace.clone(),
-            });
+            drives.push(drive_trace(d, first));
         }
         plots.constant_velocity.push(VelocityPlot {
             velocity_mm_s: case.velocity_mm_s,
@@ -950,8 +968,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
     for s in &ex.sine {
         let mut drives = Vec::new();
         let tag = axis_tag(plan, &s.axis);
-        for (d, &j) in plan.options.compare.iter().zip(&s.jobs) {
-            let out = &outputs[j];
+        for (d, j, out) in compared(plan, outputs, &s.jobs) {
             let (rev, n) = out.reversal.unwrap_or_default();
             sine_rows.push(SineRow {
                 axis: s.axis.clone(),
@@ -968,10 +985,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
                 figure: sine_figure(s.case.amplitude_mm, &tag),
                 run: run_info(plan, &plan.jobs[j]),
             });
-            drives.push(DriveTrace {
-                drive: d.clone(),
-                trace: out.trace.clone(),
-            });
+            drives.push(drive_trace(d, out));
         }
         plots.sine.push(SinePlot {
             case: s.case,
@@ -987,8 +1001,7 @@ pub(super) fn assemble(plan: &Plan, outputs: &[JobOutput], wall_s: Real) -> Repr
     for n in &ex.noise {
         let mut drives = Vec::new();
         let tag = axis_tag(plan, &n.axis);
-        for (d, &j) in plan.options.compare.iter().zip(&n.jobs) {
-            let out = &outputs[j];
+        for (d, j, out) in compared(plan, outputs, &n.jobs) {
             let forced = match (ex.eq15, out.steady.stick_slip_rad_s) {
                 (Some(p), Some(w0)) => Some(forced_amplitude(
                     out.friction_variation_n,

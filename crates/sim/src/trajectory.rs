@@ -316,8 +316,8 @@ impl Trajectory {
                 amplitude_m,
                 frequency_hz,
                 ..
-            } => (amplitude_m == 0.0 || frequency_hz == 0.0).then_some(0.0),
-            Trajectory::SineSpinUp {
+            }
+            | Trajectory::SineSpinUp {
                 amplitude_m,
                 frequency_hz,
                 ..
@@ -487,24 +487,22 @@ impl Validate for Trajectory {
                 amplitude_m,
                 frequency_hz,
                 phase_rad,
-            } => {
-                ParamError::finite("centre_m", centre_m)?;
-                ParamError::finite("amplitude_m", amplitude_m)?;
-                ParamError::non_negative("frequency_hz", frequency_hz)?;
-                ParamError::finite("phase_rad", phase_rad)
             }
-            Trajectory::SineSpinUp {
+            | Trajectory::SineSpinUp {
                 centre_m,
                 amplitude_m,
                 frequency_hz,
                 phase_rad,
-                spin_up_s,
+                ..
             } => {
                 ParamError::finite("centre_m", centre_m)?;
                 ParamError::finite("amplitude_m", amplitude_m)?;
                 ParamError::non_negative("frequency_hz", frequency_hz)?;
                 ParamError::finite("phase_rad", phase_rad)?;
-                ParamError::non_negative("spin_up_s", spin_up_s)
+                if let Trajectory::SineSpinUp { spin_up_s, .. } = *self {
+                    ParamError::non_negative("spin_up_s", spin_up_s)?;
+                }
+                Ok(())
             }
             Trajectory::PointToPoint {
                 start_m,
