@@ -1,13 +1,10 @@
 //! What both targets share: the plugin registry and the error contract.
 
-/// Links every plugin crate a stage file can name (typetag registers at link time).
-pub fn link_plugins() {
-    resodrive_single_source::link();
-    resodrive_dsdf::link();
-    resodrive_inertia_drive::link();
-    resodrive_friction_compensation::link();
-    resodrive_two_source_phase::link();
-}
+// Every plugin crate a stage file can name, from the facade's own list (typetag registers
+// at link time); the crates themselves are this package's dependencies.
+#[path = "../../crates/resodrive/src/link.rs"]
+mod link;
+pub use link::link_plugins;
 
 /// A refusal names where it came from: the file given (`file`), a file a table was taken
 /// from by reference (an absolute path or one beside `file`), or the `--set` at fault.

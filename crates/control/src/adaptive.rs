@@ -196,7 +196,7 @@ impl Controller for AdaptivePid {
         let gains = self.gains_at(setpoint.velocity_m_s);
         let shaping = self.shaping();
         self.state
-            .step(&gains, &shaping, setpoint, measured_m, period_s)
+            .step(&gains, &shaping, setpoint, measured_m, period_s, None)
     }
 
     fn validate(&self) -> Result<(), ParamError> {

@@ -58,7 +58,7 @@ macro_rules! shaped_pid_methods {
         }
 
         /// One cycle of the law with `extra_effort` [effort] added before saturation and
-        /// anti-windup ([`PidState::step_with_feed_forward`]): how a controller built on
+        /// anti-windup ([`PidState::step`]): how a controller built on
         /// this one adds its own feed-forward without copying the law.
         pub fn effort_with_feed_forward(
             &mut self,
@@ -72,13 +72,13 @@ macro_rules! shaped_pid_methods {
                 $gains
             };
             let shaping = self.shaping();
-            self.state.step_with_feed_forward(
+            self.state.step(
                 &gains,
                 &shaping,
                 setpoint,
                 measured_m,
                 period_s,
-                extra_effort,
+                Some(extra_effort),
             )
         }
     };
@@ -170,7 +170,7 @@ pub struct PidTerms {
     /// Derivative term −kd·v (derivative on the measurement).
     pub derivative: Real,
     /// Feed-forward kff·v_cmd + kaff·a_cmd, plus the extra effort of
-    /// [`PidState::step_with_feed_forward`] when given.
+    /// [`PidState::step`] when given.
     pub feed_forward: Real,
     /// Static-friction offset ±deadband_compensation or 0.
     pub deadband: Real,
@@ -194,8 +194,13 @@ pub struct PidState {
 impl PidState {
     /// One evaluation of the law in the module docs with `gains` and `shaping`.
     ///
-    /// `period_s` must be > 0 (debug-asserted). Non-finite inputs give effort 0 and leave
-    /// the memory untouched, so no NaN leaves the controller.
+    /// `extra_effort` [effort] (e.g. a friction observer's estimate) is a feed-forward added
+    /// to the sum before saturation, so the anti-windup sees it: the integral freezes when
+    /// P + I + D + FF + extra saturates. `None` adds nothing (not even a `+ 0.0`, which would
+    /// turn a −0 sum into +0, so a plain PID keeps its exact bits).
+    ///
+    /// `period_s` must be > 0 (debug-asserted). Non-finite inputs, `extra_effort` included,
+    /// give effort 0 and leave the memory untouched, so no NaN leaves the controller.
     pub fn step(
         &mut self,
         gains: &PidGains,
@@ -203,48 +208,7 @@ impl PidState {
         setpoint: &Setpoint,
         measured_m: Real,
         period_s: Real,
-    ) -> Real {
-        self.step_inner(gains, shaping, setpoint, measured_m, period_s, None)
-    }
-
-    /// [`Self::step`] with an extra feed-forward `extra_effort` [effort] (e.g. a friction
-    /// observer's estimate) added to the sum before saturation, so the anti-windup sees it:
-    /// the integral freezes when P + I + D + FF + extra saturates. A non-finite
-    /// `extra_effort` gives effort 0, like any non-finite input.
-    pub fn step_with_feed_forward(
-        &mut self,
-        gains: &PidGains,
-        shaping: &PidShaping,
-        setpoint: &Setpoint,
-        measured_m: Real,
-        period_s: Real,
-        extra_effort: Real,
-    ) -> Real {
-        if !extra_effort.is_finite() {
-            self.last = PidTerms::default();
-            return 0.0;
-        }
-        self.step_inner(
-            gains,
-            shaping,
-            setpoint,
-            measured_m,
-            period_s,
-            Some(extra_effort),
-        )
-    }
-
-    /// The law; `extra` is added to the fixed terms when present (absent: not even a `+ 0.0`,
-    /// which would turn a −0 sum into +0, so [`Self::step`] keeps its exact bits).
-    #[inline(always)]
-    fn step_inner(
-        &mut self,
-        gains: &PidGains,
-        shaping: &PidShaping,
-        setpoint: &Setpoint,
-        measured_m: Real,
-        period_s: Real,
-        extra: Option<Real>,
+        extra_effort: Option<Real>,
     ) -> Real {
         debug_assert!(period_s > 0.0, "the servo period must be positive");
         let inputs_finite = measured_m.is_finite()
@@ -252,7 +216,8 @@ impl PidState {
             && setpoint.velocity_m_s.is_finite()
             && setpoint.acceleration_m_s2.is_finite()
             && period_s.is_finite()
-            && period_s > 0.0;
+            && period_s > 0.0
+            && extra_effort.is_none_or(Real::is_finite);
         if !inputs_finite {
             self.last = PidTerms::default();
             return 0.0;
@@ -284,7 +249,7 @@ impl PidState {
         };
         let deadband = shaping.deadband_compensation * direction;
         let fixed = proportional + derivative + feed_forward + deadband;
-        let (fixed, feed_forward) = match extra {
+        let (fixed, feed_forward) = match extra_effort {
             Some(x) => (fixed + x, feed_forward + x),
             None => (fixed, feed_forward),
         };
@@ -456,7 +421,7 @@ impl Controller for Pid {
         let gains = self.gains();
         let shaping = self.shaping();
         self.state
-            .step(&gains, &shaping, setpoint, measured_m, period_s)
+            .step(&gains, &shaping, setpoint, measured_m, period_s, None)
     }
 
     fn validate(&self) -> Result<(), ParamError> {

@@ -117,17 +117,40 @@ fn bucket_ms(t: &crate::Trace) -> Real {
     }
 }
 
-fn error_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    drives: &[DriveTrace],
+/// The drives' traces over the time window `[t0, t1]` [s]: what both panels of a figure
+/// show.
+#[derive(Clone, Copy)]
+struct Shown<'a> {
+    drives: &'a [DriveTrace],
     t0: Real,
     t1: Real,
+}
+
+impl<'a> Shown<'a> {
+    /// From 0 to the end of the longest trace.
+    fn whole(drives: &'a [DriveTrace]) -> Self {
+        let t1 = drives
+            .iter()
+            .filter_map(|d| d.trace.t_s.last().copied())
+            .fold(0.0, Real::max);
+        Self {
+            drives,
+            t0: 0.0,
+            t1: t1.max(1e-6),
+        }
+    }
+}
+
+fn error_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    shown: Shown,
     title: &str,
     marks: &[Real],
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
+    let Shown { drives, t0, t1 } = shown;
     let in_window = |d: &DriveTrace| {
         let t = &d.trace.t_s;
         (0..t.len())
@@ -179,15 +202,14 @@ where
 
 fn position_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    drives: &[DriveTrace],
-    t0: Real,
-    t1: Real,
+    shown: Shown,
     title: &str,
     unit: (&str, Real),
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
+    let Shown { drives, t0, t1 } = shown;
     let Some(first) = drives.first() else {
         return Ok(());
     };
@@ -228,38 +250,26 @@ where
     Ok(())
 }
 
-fn span(drives: &[DriveTrace]) -> (Real, Real) {
-    let t1 = drives
-        .iter()
-        .filter_map(|d| d.trace.t_s.last().copied())
-        .fold(0.0, Real::max);
-    (0.0, t1.max(1e-6))
-}
-
 fn draw_velocity<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, p: &VelocityPlot) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
     let (top, bottom) = root.split_vertically(360);
-    let (t0, t1) = span(&p.drives);
-    let unit = if p.velocity_mm_s * t1 < 0.01 {
+    let shown = Shown::whole(&p.drives);
+    let unit = if p.velocity_mm_s * shown.t1 < 0.01 {
         ("µm", 1e6)
     } else {
         ("mm", 1e3)
     };
     position_panel(
         &top,
-        &p.drives,
-        t0,
-        t1,
+        shown,
         &format!("{} mm/s: command and true position", num(p.velocity_mm_s)),
         unit,
     )?;
     error_panel(
         &bottom,
-        &p.drives,
-        t0,
-        t1,
+        shown,
         &format!(
             "following error (settle time until {:.3} s, excluded from the statistics)",
             p.settle_s
@@ -277,15 +287,15 @@ where
     DB::ErrorType: 'static,
 {
     let (top, bottom) = root.split_vertically(360);
-    let (mut t0, mut t1) = span(&p.drives);
+    let mut shown = Shown::whole(&p.drives);
     let mut title = format!(
         "{} mm at {} Hz",
         num(p.case.amplitude_mm),
         num(p.case.frequency_hz)
     );
     if let Some(r) = zoom {
-        t0 = (r - 2.5 * p.window_s).max(0.0);
-        t1 = r + 2.5 * p.window_s;
+        shown.t0 = (r - 2.5 * p.window_s).max(0.0);
+        shown.t1 = r + 2.5 * p.window_s;
         title.push_str(&format!(": around the reversal at {r:.3} s"));
     }
     let unit = if zoom.is_some() {
@@ -293,12 +303,10 @@ where
     } else {
         ("mm", 1e3)
     };
-    position_panel(&top, &p.drives, t0, t1, &title, unit)?;
+    position_panel(&top, shown, &title, unit)?;
     error_panel(
         &bottom,
-        &p.drives,
-        t0,
-        t1,
+        shown,
         &format!(
             "following error; vertical lines: reversals (window ±{} ms)",
             num(p.window_s * 1e3)

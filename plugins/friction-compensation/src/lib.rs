@@ -22,7 +22,7 @@
 //! slope at the operating point, and the PID corrects the rest.
 //!
 //! **Anti-windup.** u_ff enters the PID's sum before its saturation and conditional
-//! integration ([`resodrive_control::PidState::step_with_feed_forward`]): the integral
+//! integration ([`resodrive_control::PidState::step`]): the integral
 //! freezes when P + I + D + FF + u_ff saturates, exactly as the plain PID's does with its own
 //! feed-forward.
 //!

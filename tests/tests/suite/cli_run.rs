@@ -117,13 +117,7 @@ fn run_json_has_the_design_fields() {
     let axes = summary["axes"].as_object().expect("`axes` object");
     assert_eq!(axes.keys().collect::<Vec<_>>(), ["x"]);
     let x = &axes["x"];
-    for key in [
-        "max_abs_error_nm",
-        "rms_error_nm",
-        "mean_velocity_mm_s",
-        "velocity_ripple",
-        "noise_level_db",
-    ] {
+    for &key in common::AXIS_SUMMARY_NUMBERS {
         assert!(number(x, key).is_finite(), "axes.x.{key}");
     }
     assert!(

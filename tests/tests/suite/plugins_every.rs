@@ -185,13 +185,7 @@ fn cli_checks_and_runs_the_fixture() {
     let axes = summary["axes"].as_object().expect("axes");
     assert_eq!(axes.len(), 6);
     for (name, axis) in axes {
-        for key in [
-            "max_abs_error_nm",
-            "rms_error_nm",
-            "mean_velocity_mm_s",
-            "velocity_ripple",
-            "noise_level_db",
-        ] {
+        for &key in common::AXIS_SUMMARY_NUMBERS {
             assert!(axis[key].is_number(), "axis {name}: {key} = {}", axis[key]);
         }
     }

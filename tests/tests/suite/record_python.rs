@@ -2,7 +2,7 @@
 //! many `/servo` messages per axis as servo cycles, the FrameTransforms, the metadata. Python's
 //! `wave` module reads the WAV. Missing python3 or `mcap` is a failure, never a skip.
 
-use crate::common::read_with_python;
+use crate::common::{python_message_total, read_with_python};
 use crate::record_support;
 
 use record_support::*;
@@ -87,12 +87,7 @@ fn python_mcap_reader_finds_every_servo_message_the_transforms_and_the_metadata(
         "{}",
         summary["chunk_count"]
     );
-    let total: u64 = topics
-        .as_object()
-        .expect("topics")
-        .values()
-        .filter_map(|t| t["count"].as_u64())
-        .sum();
+    let total = python_message_total(topics);
     assert_eq!(
         summary["message_count"], total,
         "summary statistics agree with the data"

@@ -18,6 +18,17 @@ struct Wav {
     samples: Vec<i16>,
 }
 
+impl Wav {
+    /// The largest sample magnitude (panics on a file without samples).
+    fn peak(&self) -> u16 {
+        self.samples
+            .iter()
+            .map(|s| s.unsigned_abs())
+            .max()
+            .expect("samples")
+    }
+}
+
 fn u16_at(b: &[u8], i: usize) -> u16 {
     u16::from_le_bytes([b[i], b[i + 1]])
 }
@@ -141,12 +152,7 @@ fn header_is_48_khz_mono_16_bit_pcm_with_the_gain_in_the_comment() {
             "sample {k}: {s} vs {truth}"
         );
     }
-    let peak = wav
-        .samples
-        .iter()
-        .map(|s| s.unsigned_abs())
-        .max()
-        .expect("samples");
+    let peak = wav.peak();
     assert!(f64::from(peak) <= 0.5 * 32767.0 + 0.5, "peak {peak}");
     assert_eq!(report.clipped, 0);
 }
@@ -171,12 +177,7 @@ fn automatic_gain_peaks_at_minus_one_dbfs_and_is_reported() {
     let wav = parse(&bytes);
     assert_eq!(report.gain_full_scale_per_m_s, announced);
     assert_eq!(report.clipped, 0);
-    let peak = wav
-        .samples
-        .iter()
-        .map(|s| s.unsigned_abs())
-        .max()
-        .expect("samples");
+    let peak = wav.peak();
     let peak_dbfs = 20.0 * (f64::from(peak) / 32767.0).log10();
     // Resampling may fall between input samples: the peak is at most −1 dBFS, and close.
     assert!(

@@ -102,18 +102,9 @@ fn existing_file_needs_force() {
     }
 
     // With --force the file is replaced, by a valid MCAP of the run.
-    let stage = stage();
-    let out = resodrive_in(
+    let out = run_in(
         &dir,
-        &[
-            "run",
-            stage.to_str().expect("UTF-8 path"),
-            "--duration-s",
-            "0.05",
-            "--mcap",
-            "old.mcap",
-            "--force",
-        ],
+        &["--duration-s", "0.05", "--mcap", "old.mcap", "--force"],
     );
     assert_success(&out, "run --force");
     let bytes = std::fs::read(&target).expect("replaced");

@@ -10,53 +10,12 @@ use crate::common;
 use crate::records_cli_support;
 
 use records_cli_support::*;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 fn stage_arg() -> String {
     stage().to_str().expect("UTF-8 path").to_string()
-}
-
-/// `resodrive run STAGE ARGS…` in `dir`, its output piped.
-fn spawn_run(dir: &Path, args: &[&str]) -> Child {
-    Command::new(common::binary())
-        .arg("run")
-        .arg(stage_arg())
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start resodrive")
-}
-
-fn read_stderr(child: &mut Child) -> String {
-    let mut text = String::new();
-    child
-        .stderr
-        .take()
-        .expect("stderr")
-        .read_to_string(&mut text)
-        .expect("read stderr");
-    text
-}
-
-/// The temporaries `<name>.XXXXXX.partial` of output `name` in `dir`.
-fn partials(dir: &Path, name: &str) -> Vec<PathBuf> {
-    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
-        .expect("read scratch dir")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with(&format!("{name}.")) && n.ends_with(".partial"))
-        })
-        .collect();
-    found.sort();
-    found
 }
 
 /// Waits until output `name`'s temporary exists and holds at least `bytes`.
@@ -147,11 +106,7 @@ fn stops_cleanly_on(signal: &str, code: i32) {
         stderr.contains(&format!("SIG{signal}: interrupted at t = ")),
         "{stderr}"
     );
-    let cycle: u64 = stderr
-        .split("servo cycle ")
-        .nth(1)
-        .and_then(|rest| rest.split(' ').next())
-        .and_then(|n| n.parse().ok())
+    let cycle: u64 = number_after(&stderr, "servo cycle ")
         .unwrap_or_else(|| panic!("stderr says where it stopped: {stderr}"));
     for name in ["long.mcap", "long.csv", "long.wav"] {
         assert!(stderr.contains(name), "names {name}: {stderr}");
@@ -335,18 +290,7 @@ fn force_replaces_regular_files_only() {
         ("--wav", "to-dir", "is a directory"),
         ("--csv", "to-null", "a symlink to a character device"),
     ] {
-        let out = resodrive_in(
-            &dir,
-            &[
-                "run",
-                &stage_arg(),
-                "--duration-s",
-                "0.05",
-                flag,
-                target,
-                "--force",
-            ],
-        );
+        let out = run_in(&dir, &["--duration-s", "0.05", flag, target, "--force"]);
         let stderr = common::stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{flag} {target}: {stderr}");
         assert!(stderr.contains(says) && stderr.contains(target), "{stderr}");
@@ -487,11 +431,8 @@ fn closed_pipes_end_quietly_and_a_full_stdout_exits_1() {
 #[test]
 fn each_kind_of_bad_input_exits_2_and_says_what() {
     let dir = scratch_dir("exit-codes");
-    let stage = stage_arg();
     let case = |args: &[&str], says: &[&str]| {
-        let mut all = vec!["run", stage.as_str()];
-        all.extend_from_slice(args);
-        let out = resodrive_in(&dir, &all);
+        let out = run_in(&dir, args);
         let stderr = common::stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
         for s in says {
@@ -508,11 +449,9 @@ fn each_kind_of_bad_input_exits_2_and_says_what() {
     );
     case(&["--substep-every", "5"], &["--substep-every 5", "--mcap"]);
     // --substep-every 1 runs, with a warning of the size.
-    let out = resodrive_in(
+    let out = run_in(
         &dir,
         &[
-            "run",
-            &stage,
             "--duration-s",
             "0.03",
             "--mcap",

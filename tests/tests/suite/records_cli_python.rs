@@ -3,7 +3,7 @@
 //! message per servo step, the `foxglove.FrameTransforms` on `/tf`, the metadata record with
 //! stage, command line, version and seed. Missing python3 or `mcap` fails, never skips.
 
-use crate::common::read_with_python;
+use crate::common::{python_message_total, read_with_python};
 use crate::records_cli_support;
 
 use records_cli_support::*;
@@ -17,12 +17,9 @@ fn python_reader_finds_every_servo_step_the_transforms_and_the_metadata() {
     let dir = scratch_dir("python");
     let mcap = dir.join("run.mcap");
     let wav = dir.join("run.wav");
-    let stage = stage();
-    let out = resodrive_in(
+    let out = run_in(
         &dir,
         &[
-            "run",
-            stage.to_str().expect("UTF-8 path"),
             "--duration-s",
             &DURATION_S.to_string(),
             "--mcap",
@@ -94,7 +91,7 @@ fn python_reader_finds_every_servo_step_the_transforms_and_the_metadata() {
     assert_eq!(summary["seed"], SEED);
     assert_eq!(
         metadata["stage"].as_str(),
-        Some(std::fs::read_to_string(&stage).expect("stage").as_str()),
+        Some(std::fs::read_to_string(stage()).expect("stage").as_str()),
         "the stage file verbatim"
     );
     let command_line = metadata["command_line"].as_str().expect("command line");
@@ -103,12 +100,7 @@ fn python_reader_finds_every_servo_step_the_transforms_and_the_metadata() {
     }
     assert_eq!(metadata["version"], env!("CARGO_PKG_VERSION"));
     assert_eq!(summary["chunk_compression"], serde_json::json!(["zstd"]));
-    let total: u64 = topics
-        .as_object()
-        .expect("topics")
-        .values()
-        .filter_map(|t| t["count"].as_u64())
-        .sum();
+    let total = python_message_total(topics);
     assert_eq!(summary["message_count"], total, "summary statistics");
 
     let wav = &summary["wav"];

@@ -6,8 +6,6 @@ use crate::common;
 use crate::records_cli_support;
 
 use records_cli_support::*;
-use std::io::Read;
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
 const DURATION_S: f64 = 60.0;
@@ -17,28 +15,16 @@ fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
     let dir = scratch_dir("sigint");
     let target = dir.join("long.mcap");
     // The run's temporary: `long.mcap.<6 random characters>.partial`.
-    let partial_of = |dir: &std::path::Path| {
-        std::fs::read_dir(dir)
-            .ok()?
-            .filter_map(|e| e.ok())
-            .map(|e| e.path())
-            .find(|p| {
-                p.file_name()
-                    .and_then(|n| n.to_str())
-                    .is_some_and(|n| n.starts_with("long.mcap.") && n.ends_with(".partial"))
-            })
-    };
-    let stage = stage();
-    let mut child = Command::new(common::binary())
-        .args(["run", stage.to_str().expect("UTF-8 path")])
-        .args(["--duration-s", &DURATION_S.to_string()])
-        .args(["--mcap", "long.mcap"])
-        .current_dir(&dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start resodrive");
+    let partial_of = |dir: &std::path::Path| partials(dir, "long.mcap").into_iter().next();
+    let mut child = spawn_run(
+        &dir,
+        &[
+            "--duration-s",
+            &DURATION_S.to_string(),
+            "--mcap",
+            "long.mcap",
+        ],
+    );
 
     // Wait until the servo loop is writing: the .partial exists and has grown by whole chunks.
     let mut first_size = None;
@@ -60,13 +46,7 @@ fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
     );
     send(&child, "INT");
     let status = wait_for(&mut child, Duration::from_secs(60), "after SIGINT");
-    let mut stderr = String::new();
-    child
-        .stderr
-        .take()
-        .expect("stderr")
-        .read_to_string(&mut stderr)
-        .expect("read stderr");
+    let stderr = read_stderr(&mut child);
     assert_eq!(
         status.code(),
         Some(130),
@@ -75,11 +55,7 @@ fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
 
     // "interrupted at t = 1.234500 s (servo cycle 24690 of 1200000); files closed: …"
     let total = cycles_for(DURATION_S);
-    let cycle: u64 = stderr
-        .split("servo cycle ")
-        .nth(1)
-        .and_then(|rest| rest.split(' ').next())
-        .and_then(|n| n.parse().ok())
+    let cycle: u64 = number_after(&stderr, "servo cycle ")
         .unwrap_or_else(|| panic!("stderr says where it stopped: {stderr}"));
     assert!(stderr.contains("interrupted at t = "), "{stderr}");
     assert!(stderr.contains(&format!("of {total})")), "{stderr}");
@@ -88,12 +64,7 @@ fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
         cycle > 0 && cycle < total,
         "stopped at cycle {cycle} of {total}"
     );
-    let t_s: f64 = stderr
-        .split("interrupted at t = ")
-        .nth(1)
-        .and_then(|rest| rest.split(' ').next())
-        .and_then(|t| t.parse().ok())
-        .expect("time in stderr");
+    let t_s: f64 = number_after(&stderr, "interrupted at t = ").expect("time in stderr");
     assert!(
         (t_s - cycle as f64 / servo_rate_hz()).abs() < 1e-6,
         "t = {t_s} s at cycle {cycle}"

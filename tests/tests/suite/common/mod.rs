@@ -31,6 +31,15 @@ pub const AXIS_CSV_COLUMNS: &[&str] = &[
     "vibrator_tip_velocity_m_s",
 ];
 
+/// The numbers every axis of `run --json`'s `axes` reports.
+pub const AXIS_SUMMARY_NUMBERS: &[&str] = &[
+    "max_abs_error_nm",
+    "rms_error_nm",
+    "mean_velocity_mm_s",
+    "velocity_ripple",
+    "noise_level_db",
+];
+
 /// The workspace root (the parent of this crate's directory).
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -264,4 +273,14 @@ pub fn read_with_python(mcap: &Path, wav: &Path) -> serde_json::Value {
         output.status
     );
     serde_json::from_slice(&output.stdout).expect("read_mcap.py prints JSON")
+}
+
+/// The messages of all topics in [`read_with_python`]'s `topics` (each `{"count": n, …}`).
+pub fn python_message_total(topics: &serde_json::Value) -> u64 {
+    topics
+        .as_object()
+        .expect("topics")
+        .values()
+        .filter_map(|t| t["count"].as_u64())
+        .sum()
 }

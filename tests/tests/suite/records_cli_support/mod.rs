@@ -6,8 +6,9 @@
 use crate::common;
 use resodrive::record::mcap::MessageStream;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
-use std::process::{Child, Command, Output};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 /// The stage every CLI record test runs: `stages/piline-single-axis.toml`.
@@ -31,6 +32,14 @@ pub fn cycles_for(duration_s: f64) -> u64 {
 }
 
 pub use common::resodrive_in;
+
+/// `resodrive run STAGE ARGS…` (the [`stage`]) in `dir`.
+pub fn run_in(dir: &Path, args: &[&str]) -> Output {
+    let stage = stage();
+    let mut all = vec!["run", stage.to_str().expect("UTF-8 path")];
+    all.extend_from_slice(args);
+    resodrive_in(dir, &all)
+}
 
 /// A fresh, empty scratch directory for test `name` (under Cargo's target tmp dir).
 pub fn scratch_dir(name: &str) -> PathBuf {
@@ -175,6 +184,57 @@ pub fn parse_wav(bytes: &[u8]) -> Wav {
             .map(|c| i16::from_le_bytes([c[0], c[1]]))
             .collect(),
     }
+}
+
+/// `resodrive run STAGE ARGS…` (the [`stage`]) in `dir`, its output piped.
+pub fn spawn_run(dir: &Path, args: &[&str]) -> Child {
+    Command::new(common::binary())
+        .arg("run")
+        .arg(stage())
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start resodrive")
+}
+
+/// All the child's standard error (read to its end).
+pub fn read_stderr(child: &mut Child) -> String {
+    let mut text = String::new();
+    child
+        .stderr
+        .take()
+        .expect("stderr")
+        .read_to_string(&mut text)
+        .expect("read stderr");
+    text
+}
+
+/// The temporaries `<name>.XXXXXX.partial` of output `name` in `dir`, sorted.
+pub fn partials(dir: &Path, name: &str) -> Vec<PathBuf> {
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+        .expect("read scratch dir")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with(&format!("{name}.")) && n.ends_with(".partial"))
+        })
+        .collect();
+    found.sort();
+    found
+}
+
+/// The number that follows `label` in an interrupted run's message
+/// ("interrupted at t = 1.234500 s (servo cycle 24690 of 1200000); …"), up to the next space.
+pub fn number_after<T: std::str::FromStr>(stderr: &str, label: &str) -> Option<T> {
+    stderr
+        .split(label)
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
 }
 
 /// Sends `signal` (`TERM`, `HUP`, `KILL`, `INT`) with the system's `kill` (the workspace
