@@ -29,8 +29,7 @@ fn check_fails_at(fixture: &str, needle: &str, occurrence: usize, key_path: &str
     let text = std::fs::read_to_string(&path).expect("fixture");
     let (line, column) = position_of(&text, needle, occurrence);
     let out = common::resodrive([std::ffi::OsStr::new("check"), path.as_os_str()]);
-    let message = common::stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{fixture}: {message}");
+    let message = common::refused(&out, fixture);
     let expected = format!("error: {}:{line}:{column}: {key_path}: ", path.display());
     assert!(
         message.starts_with(&expected),
@@ -225,8 +224,7 @@ fn set_on_an_unknown_axis_lists_the_axes() {
     let stage = common::piline_stage();
     for command in ["check", "inspect", "run"] {
         let out = common::resodrive_with_sets(command, &stage, &["y.drive.type=dsdf"]);
-        let message = common::stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{command}: {message}");
+        let message = common::refused(&out, command);
         assert!(
             message.starts_with("error: --set y.drive.type=dsdf: "),
             "{command}: {message}"
@@ -257,8 +255,7 @@ fn bad_values_from_set_name_the_override() {
         ("x.drive.f2_hz=170000.0", "axis[0].drive.f2_hz", "176000"),
     ] {
         let out = common::resodrive_with_sets("check", &stage, &[set]);
-        let message = common::stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{set}: {message}");
+        let message = common::refused(&out, set);
         assert!(
             message.starts_with(&format!("error: --set {set}: {key}: ")),
             "{set}: {message}"
@@ -286,8 +283,7 @@ fn unreadable_and_unparsable_files() {
     let broken = dir.join("broken.toml");
     std::fs::write(&broken, "name = \"broken\"\n[[axis]\nname = \"x\"\n").expect("write");
     let out = common::resodrive([std::ffi::OsStr::new("check"), broken.as_os_str()]);
-    let message = common::stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{message}");
+    let message = common::refused(&out, "");
     assert!(
         message.starts_with(&format!("error: {}:2:", broken.display())),
         "{message}"

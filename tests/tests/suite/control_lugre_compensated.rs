@@ -100,8 +100,7 @@ fn bad_values_exit_2_naming_the_key() {
         ("x.controller.velocity_source=predicted", "velocity_source"),
     ] {
         let out = common::resodrive_with_sets("check", &file, &[set]);
-        let message = common::stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{set}: {message}");
+        let message = common::refused(&out, set);
         assert!(
             message.contains(&format!("axis[0].controller.{key}")),
             "{set}: {message}"

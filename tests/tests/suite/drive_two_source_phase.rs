@@ -250,8 +250,7 @@ fn bad_keys_exit_2_naming_the_key() {
         let bad = dir.join("bad.toml");
         std::fs::write(&bad, text.replace(from, to)).expect("write");
         let o = common::resodrive([std::ffi::OsStr::new("check"), bad.as_os_str()]);
-        let message = common::stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{to}: {message}");
+        let message = common::refused(&o, to);
         let line = text
             .lines()
             .position(|l| l.starts_with(from))
@@ -269,8 +268,7 @@ fn bad_keys_exit_2_naming_the_key() {
         &preset,
         &["x.drive.type=two_source_phase", "x.drive.phase_span_rad=-1"],
     );
-    let message = common::stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{message}");
+    let message = common::refused(&o, "");
     assert!(
         message.contains("--set x.drive.phase_span_rad=-1: axis[0].drive.phase_span_rad: "),
         "{message}"
@@ -282,8 +280,7 @@ fn bad_keys_exit_2_naming_the_key() {
         &inertia,
         &["x.drive.type=two_source_phase", "x.drive.f1_hz=156000.0"],
     );
-    let message = common::stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{message}");
+    let message = common::refused(&o, "");
     assert!(
         message.contains("axis[0].drive: drive `two_source_phase` excites both electrodes"),
         "{message}"

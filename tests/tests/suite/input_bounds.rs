@@ -40,8 +40,7 @@ fn refused(stage: &Path, says: &[&str]) {
         vec!["run", stage, "--duration-s", "0.05", "--json"],
     ] {
         let out = common::resodrive(&args);
-        let stderr = common::stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        let stderr = common::refused(&out, format_args!("{args:?}"));
         for s in says {
             assert!(stderr.contains(s), "{args:?} says {s:?}: {stderr}");
         }

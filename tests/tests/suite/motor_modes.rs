@@ -19,16 +19,21 @@ fn motor_with(q: Real, resonance_hz: Real) -> ResonantPlate {
     motor
 }
 
-/// Runs `on` cycles of the aligned oblique tone, then `off` silent cycles; returns all frames.
-fn step_response(motor: ResonantPlate, on: usize, off: usize) -> (Vec<SubstepFrame>, Real) {
-    let mut rig = Rig::new(motor, 0.3, 0.2, 1);
-    let tone = one_tone(
+/// The oblique tone at the mode's resonance, crest-aligned, on `electrode`.
+fn aligned_tone(electrode: Electrode) -> Waveform {
+    one_tone(
         AMPLITUDE_N,
         ALIGNED_HZ,
         CREST_PHASE_RAD,
         ModeDirection::OBLIQUE,
-        Electrode::Forward,
-    );
+        electrode,
+    )
+}
+
+/// Runs `on` cycles of the aligned oblique tone, then `off` silent cycles; returns all frames.
+fn step_response(motor: ResonantPlate, on: usize, off: usize) -> (Vec<SubstepFrame>, Real) {
+    let mut rig = Rig::new(motor, 0.3, 0.2, 1);
+    let tone = aligned_tone(Electrode::Forward);
     let mut frames = Frames::default();
     for _ in 0..on {
         rig.cycle_with(&tone, &mut frames);
@@ -210,25 +215,10 @@ fn force_is_continuous_across_cycles_and_frequency_changes() {
 fn electrode_switch_rings_down_the_old_mode() {
     let mut rig = Rig::new(motor_with(50.0, ALIGNED_HZ), 0.3, 0.2, 1);
     for _ in 0..20 {
-        rig.cycle(&one_tone(
-            AMPLITUDE_N,
-            ALIGNED_HZ,
-            CREST_PHASE_RAD,
-            ModeDirection::OBLIQUE,
-            Electrode::Forward,
-        ));
+        rig.cycle(&aligned_tone(Electrode::Forward));
     }
     let mut frames = Frames::default();
-    rig.cycle_with(
-        &one_tone(
-            AMPLITUDE_N,
-            ALIGNED_HZ,
-            CREST_PHASE_RAD,
-            ModeDirection::OBLIQUE,
-            Electrode::Reverse,
-        ),
-        &mut frames,
-    );
+    rig.cycle_with(&aligned_tone(Electrode::Reverse), &mut frames);
     let first_period = &frames.0[..32];
     let (min, max) = force_range(first_period);
     assert!(
@@ -250,13 +240,7 @@ fn electrode_switch_rings_down_the_old_mode() {
         (reverse / (AMPLITUDE_N * (1.0 - decay)) - 1.0).abs() < 1e-9,
         "{reverse}"
     );
-    let reverse_tone = one_tone(
-        AMPLITUDE_N,
-        ALIGNED_HZ,
-        CREST_PHASE_RAD,
-        ModeDirection::OBLIQUE,
-        Electrode::Reverse,
-    );
+    let reverse_tone = aligned_tone(Electrode::Reverse);
     rig.cycle(&reverse_tone);
     let mut frames = Frames::default();
     rig.cycle_with(&reverse_tone, &mut frames); // t = 3 T_servo = 150 µs > τ ln 2 ≈ 69 µs

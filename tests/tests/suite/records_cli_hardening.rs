@@ -291,8 +291,7 @@ fn force_replaces_regular_files_only() {
         ("--csv", "to-null", "a symlink to a character device"),
     ] {
         let out = run_in(&dir, &["--duration-s", "0.05", flag, target, "--force"]);
-        let stderr = common::stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{flag} {target}: {stderr}");
+        let stderr = common::refused(&out, format_args!("{flag} {target}"));
         assert!(stderr.contains(says) && stderr.contains(target), "{stderr}");
         assert!(
             stderr.contains("--force replaces only regular files"),
@@ -433,8 +432,7 @@ fn each_kind_of_bad_input_exits_2_and_says_what() {
     let dir = scratch_dir("exit-codes");
     let case = |args: &[&str], says: &[&str]| {
         let out = run_in(&dir, args);
-        let stderr = common::stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        let stderr = common::refused(&out, format_args!("{args:?}"));
         for s in says {
             assert!(stderr.contains(s), "{args:?} says {s:?}: {stderr}");
         }

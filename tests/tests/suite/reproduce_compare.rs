@@ -233,8 +233,7 @@ fn unknown_names_exit_2_listing_the_registered_ones() {
             "--compare".as_ref(),
             compare.as_ref(),
         ]);
-        let message = common::stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{compare}: {message}");
+        let message = common::refused(&out, compare);
         assert!(message.contains(listed), "{compare}: {message}");
     }
     assert!(!out_dir.exists(), "bad input wrote an output directory");

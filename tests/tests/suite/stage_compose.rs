@@ -33,8 +33,7 @@ fn load(path: &Path) -> StageConfig {
 /// Runs `resodrive check FILE`, asserting exit 2; the first line of standard error.
 fn check_error(file: &Path) -> String {
     let out = common::resodrive([std::ffi::OsStr::new("check"), file.as_os_str()]);
-    let message = common::stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{message}");
+    let message = common::refused(&out, "");
     message.lines().next().unwrap_or_default().to_string()
 }
 

@@ -59,8 +59,7 @@ fn check_error(file: &std::path::Path, args: &[&str]) -> String {
     let mut all = vec![std::ffi::OsStr::new("check"), file.as_os_str()];
     all.extend(args.iter().map(std::ffi::OsStr::new));
     let out = common::resodrive(all);
-    let message = common::stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{message}");
+    let message = common::refused(&out, "");
     assert!(common::stdout(&out).is_empty(), "{message}");
     message.lines().next().unwrap_or_default().to_string()
 }

@@ -381,56 +381,58 @@ fn csv_error(text: &str) -> String {
 
 #[test]
 fn csv_errors_name_file_and_line() {
-    let e = csv_error("# comment\nt_s,velocity_m_s\n0,0\n");
-    assert!(
-        e.starts_with("traj.csv:2:1: missing column `position_m`"),
-        "{e}"
-    );
-    let e = csv_error("t_s,position_m\n0,0\n\n# c\n1,abc\n");
-    assert!(
-        e.starts_with("traj.csv:5:3: position_m: malformed number `abc`"),
-        "{e}"
-    );
-    let e = csv_error("t_s,position_m\n0,0\n1,1e-6\n0.5,2e-6\n");
-    assert!(e.starts_with("traj.csv:4:1: time runs backwards"), "{e}");
-    let e = csv_error("t_s,position_m\n0,0\n0,1e-6\n");
-    assert!(e.starts_with("traj.csv:3:1: time repeats"), "{e}");
+    // (CSV text, how its error begins)
+    let cases = [
+        (
+            "# comment\nt_s,velocity_m_s\n0,0\n",
+            "traj.csv:2:1: missing column `position_m`",
+        ),
+        (
+            "t_s,position_m\n0,0\n\n# c\n1,abc\n",
+            "traj.csv:5:3: position_m: malformed number `abc`",
+        ),
+        (
+            "t_s,position_m\n0,0\n1,1e-6\n0.5,2e-6\n",
+            "traj.csv:4:1: time runs backwards",
+        ),
+        (
+            "t_s,position_m\n0,0\n0,1e-6\n",
+            "traj.csv:3:1: time repeats",
+        ),
+        (
+            "t_s,position_mm\n0,0\n",
+            "traj.csv:1:1: unknown column `position_mm`",
+        ),
+        (
+            "t_s,position_m,t_s\n",
+            "traj.csv:1:1: column `t_s` appears twice",
+        ),
+        (
+            "t_s,position_m\n0,0\n1\n",
+            "traj.csv:3:1: expected 2 fields, found 1",
+        ),
+        (
+            "t_s,position_m\n0,0,5\n",
+            "traj.csv:2:1: expected 2 fields, found 3",
+        ),
+        (
+            "t_s,position_m\n0,NaN\n",
+            "traj.csv:2:3: position_m: must be finite, got `NaN`",
+        ),
+        ("t_s,position_m\n# nothing\n", "traj.csv:1:1: no data rows"),
+        // The column of a field counts the characters before it, leading blanks included.
+        (
+            "t_s, position_m\n  0.5,  1e-6x\n",
+            "traj.csv:2:9: position_m: malformed number `1e-6x`",
+        ),
+        ("", "traj.csv:1:1: empty file"),
+    ];
+    for (text, begins) in cases {
+        let e = csv_error(text);
+        assert!(e.starts_with(begins), "{text:?}: {e}");
+    }
     let e = csv_error("t_s,position_mm\n0,0\n");
-    assert!(
-        e.starts_with("traj.csv:1:1: unknown column `position_mm`"),
-        "{e}"
-    );
     assert!(e.contains("velocity_m_s"), "lists the allowed columns: {e}");
-    let e = csv_error("t_s,position_m,t_s\n");
-    assert!(
-        e.starts_with("traj.csv:1:1: column `t_s` appears twice"),
-        "{e}"
-    );
-    let e = csv_error("t_s,position_m\n0,0\n1\n");
-    assert!(
-        e.starts_with("traj.csv:3:1: expected 2 fields, found 1"),
-        "{e}"
-    );
-    let e = csv_error("t_s,position_m\n0,0,5\n");
-    assert!(
-        e.starts_with("traj.csv:2:1: expected 2 fields, found 3"),
-        "{e}"
-    );
-    let e = csv_error("t_s,position_m\n0,NaN\n");
-    assert!(
-        e.starts_with("traj.csv:2:3: position_m: must be finite, got `NaN`"),
-        "{e}"
-    );
-    let e = csv_error("t_s,position_m\n# nothing\n");
-    assert!(e.starts_with("traj.csv:1:1: no data rows"), "{e}");
-    // The column of a field counts the characters before it, leading blanks included.
-    let e = csv_error("t_s, position_m\n  0.5,  1e-6x\n");
-    assert!(
-        e.starts_with("traj.csv:2:9: position_m: malformed number `1e-6x`"),
-        "{e}"
-    );
-    let e = csv_error("");
-    assert!(e.starts_with("traj.csv:1:1: empty file"), "{e}");
 }
 
 #[test]

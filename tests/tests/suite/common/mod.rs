@@ -226,6 +226,14 @@ pub fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
+/// The standard error of a command that had to refuse its input (exit status 2); `what`
+/// (the case) begins the failure message otherwise.
+pub fn refused(out: &Output, what: impl std::fmt::Display) -> String {
+    let stderr = stderr(out);
+    assert_eq!(out.status.code(), Some(2), "{what}: {stderr}");
+    stderr
+}
+
 /// Runs `resodrive ARGS…`, asserts exit status 0 and parses standard output as JSON.
 pub fn resodrive_json<I, S>(args: I) -> serde_json::Value
 where
