@@ -51,52 +51,40 @@ impl ParamError {
         }
     }
 
-    /// `Ok` if `value` is finite and ≥ 0, else an error naming `key`.
-    pub fn non_negative(key: &str, value: Real) -> Result<(), ParamError> {
-        if value.is_finite() && value >= 0.0 {
+    /// `Ok` if `value` is finite, `in_bounds` and not subnormal; else an error naming `key`
+    /// that says `must be {what}, got {value}`.
+    fn bounded(
+        key: &str,
+        value: Real,
+        in_bounds: bool,
+        what: impl std::fmt::Display,
+    ) -> Result<(), ParamError> {
+        if value.is_finite() && in_bounds {
             Self::not_subnormal(key, value)
         } else {
-            Err(Self::new(
-                key,
-                format!("must be a finite number ≥ 0, got {value}"),
-            ))
+            Err(Self::new(key, format!("must be {what}, got {value}")))
         }
+    }
+
+    /// `Ok` if `value` is finite and ≥ 0, else an error naming `key`.
+    pub fn non_negative(key: &str, value: Real) -> Result<(), ParamError> {
+        Self::bounded(key, value, value >= 0.0, "a finite number ≥ 0")
     }
 
     /// `Ok` if `value` is finite and > 0, else an error naming `key`.
     pub fn positive(key: &str, value: Real) -> Result<(), ParamError> {
-        if value.is_finite() && value > 0.0 {
-            Self::not_subnormal(key, value)
-        } else {
-            Err(Self::new(
-                key,
-                format!("must be a finite number > 0, got {value}"),
-            ))
-        }
+        Self::bounded(key, value, value > 0.0, "a finite number > 0")
     }
 
     /// `Ok` if `value` is finite and within `[lo, hi]`, else an error naming `key`.
     pub fn in_range(key: &str, value: Real, lo: Real, hi: Real) -> Result<(), ParamError> {
-        if value.is_finite() && value >= lo && value <= hi {
-            Self::not_subnormal(key, value)
-        } else {
-            Err(Self::new(
-                key,
-                format!("must be within [{lo}, {hi}], got {value}"),
-            ))
-        }
+        let within = value >= lo && value <= hi;
+        Self::bounded(key, value, within, format_args!("within [{lo}, {hi}]"))
     }
 
     /// `Ok` if `value` is finite (any sign), else an error naming `key`.
     pub fn finite(key: &str, value: Real) -> Result<(), ParamError> {
-        if value.is_finite() {
-            Self::not_subnormal(key, value)
-        } else {
-            Err(Self::new(
-                key,
-                format!("must be a finite number, got {value}"),
-            ))
-        }
+        Self::bounded(key, value, true, "a finite number")
     }
 }
 

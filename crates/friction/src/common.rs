@@ -246,12 +246,15 @@ pub(crate) fn limit(x: Real, bound: Real) -> Real {
     }
 }
 
-/// One step of the Karnopp stick logic shared by `coulomb` and `stribeck`.
+/// One step of the Karnopp stick logic shared by `coulomb` and `stribeck`, with
+/// `f_static = μs N` (`mu_static`) and `breakaway_n` = `mu_breakaway`·N, the sliding curve
+/// at `0⁺` (`F_c` for Coulomb, `F_s` for Stribeck).
 ///
+/// * `N ≤ 0` (lifted off, or NaN): no friction at all, the viscous term included.
 /// * `v = 0`: stuck while `|F_applied| ≤ f_static` (the friction balances the applied force);
 ///   otherwise the body breaks away in the direction of the applied force against
-///   `breakaway_n` (the sliding curve at `0⁺`: `F_c` for Coulomb, `F_s` for Stribeck).
-/// * `v ≠ 0`: sliding friction `sliding(v)`. If the velocity would reach zero or change sign
+///   `breakaway_n`.
+/// * `v ≠ 0`: sliding friction `sliding(v, N)`. If the velocity would reach zero or change sign
 ///   within the step, the zero crossing is located (at `τ·dt`, from the sliding force):
 ///   - `|F_applied| ≤ f_static`: the contact sticks there, `stuck = true`, with the force
 ///     that brings the body to exactly `v⁺ = 0` (`F_f = F_applied + m v/dt`);
@@ -264,10 +267,16 @@ pub(crate) fn limit(x: Real, bound: Real) -> Real {
 #[inline(always)]
 pub(crate) fn karnopp_step(
     input: &ContactInput,
-    f_static: Real,
-    breakaway_n: Real,
-    sliding: impl FnOnce(Real) -> Real,
+    mu_static: Real,
+    mu_breakaway: Real,
+    sliding: impl FnOnce(Real, Real) -> Real,
 ) -> ContactOutput {
+    let n = input.normal_load_n;
+    if !(n > 0.0) {
+        return ContactOutput::default();
+    }
+    let f_static = mu_static * n;
+    let breakaway_n = mu_breakaway * n;
     let v = input.velocity_m_s;
     let applied = input.applied_force_n;
     if v == 0.0 {
@@ -279,7 +288,7 @@ pub(crate) fn karnopp_step(
         }
         return ContactOutput::unstuck(breakaway_n.copysign(applied));
     }
-    let friction = sliding(v);
+    let friction = sliding(v, n);
     // `dt/m` is a constant of the run: one division the compiler hoists out of a substep loop
     // (the slider's own update is written the same way, so the two share it).
     let v_next = v + (applied - friction) * (input.dt_s / input.mass_kg);

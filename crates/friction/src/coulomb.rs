@@ -56,16 +56,9 @@ impl FrictionLaw for Coulomb {
     // Always inlined into a monomorphized substep loop (docs/performance.md).
     #[inline(always)]
     fn step(&mut self, input: &ContactInput) -> ContactOutput {
-        let n = input.normal_load_n;
-        if !(n > 0.0) {
-            self.stuck = false;
-            return ContactOutput::default();
-        }
-        let f_static = self.mu_static * n;
-        let f_coulomb = self.mu_dynamic * n;
-        let sigma2 = self.sigma2_n_s_per_m;
-        let out = karnopp_step(input, f_static, f_coulomb, |v| {
-            f_coulomb.copysign(v) + sigma2 * v
+        let (mu_dynamic, sigma2) = (self.mu_dynamic, self.sigma2_n_s_per_m);
+        let out = karnopp_step(input, self.mu_static, mu_dynamic, |v, n| {
+            (mu_dynamic * n).copysign(v) + sigma2 * v
         });
         self.stuck = out.stuck;
         out

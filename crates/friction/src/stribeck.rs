@@ -78,14 +78,8 @@ impl FrictionLaw for Stribeck {
     // Always inlined into a monomorphized substep loop (docs/performance.md).
     #[inline(always)]
     fn step(&mut self, input: &ContactInput) -> ContactOutput {
-        let n = input.normal_load_n;
-        if !(n > 0.0) {
-            self.stuck = false;
-            return ContactOutput::default();
-        }
-        let f_static = self.mu_static * n;
         let this = &*self;
-        let out = karnopp_step(input, f_static, f_static, |v| {
+        let out = karnopp_step(input, this.mu_static, this.mu_static, |v, n| {
             this.level(v.abs(), n).copysign(v) + this.sigma2_n_s_per_m * v
         });
         self.stuck = out.stuck;

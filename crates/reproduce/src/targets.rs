@@ -284,6 +284,14 @@ fn sensitivity_target(results: &Results) -> Option<Target> {
     ))
 }
 
+/// `value` of each row of `rows`, in row order with consecutive repeats dropped (each
+/// experiment lists its rows case by case, one per drive).
+fn case_values<R>(rows: impl Iterator<Item = R>, value: impl Fn(R) -> Real) -> Vec<Real> {
+    let mut values: Vec<Real> = rows.map(value).collect();
+    values.dedup();
+    values
+}
+
 fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
     let cv = |v: Real, d: Drive| {
         results
@@ -291,16 +299,10 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
             .iter()
             .find(|r| r.axis == axis && r.velocity_mm_s == v && r.drive == d)
     };
-    let velocities: Vec<Real> = {
-        let mut v: Vec<Real> = results
-            .constant_velocity
-            .iter()
-            .filter(|r| r.axis == axis)
-            .map(|r| r.velocity_mm_s)
-            .collect();
-        v.dedup();
-        v
-    };
+    let velocities = case_values(
+        results.constant_velocity.iter().filter(|r| r.axis == axis),
+        |r| r.velocity_mm_s,
+    );
     for &v in &velocities {
         if let Some(r) = cv(v, Drive::dsdf()) {
             out.push(target(
@@ -352,13 +354,9 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
             ));
         }
     }
-    let mut amplitudes: Vec<Real> = results
-        .sine
-        .iter()
-        .filter(|r| r.axis == axis)
-        .map(|r| r.amplitude_mm)
-        .collect();
-    amplitudes.dedup();
+    let amplitudes = case_values(results.sine.iter().filter(|r| r.axis == axis), |r| {
+        r.amplitude_mm
+    });
     for a in amplitudes {
         let row = |d: Drive| {
             results
@@ -384,13 +382,9 @@ fn evaluate_axis(results: &Results, axis: &str, out: &mut Vec<Target>) {
             ));
         }
     }
-    let mut noise_v: Vec<Real> = results
-        .noise
-        .iter()
-        .filter(|r| r.axis == axis)
-        .map(|r| r.velocity_mm_s)
-        .collect();
-    noise_v.dedup();
+    let noise_v = case_values(results.noise.iter().filter(|r| r.axis == axis), |r| {
+        r.velocity_mm_s
+    });
     let noise_row = |v: Real, d: Drive| {
         results
             .noise
