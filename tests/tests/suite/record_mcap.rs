@@ -1,10 +1,11 @@
 //! Read-back of an MCAP trace with the `mcap` crate: channels, schemas, counts, contents,
 //! metadata, summary and index; a dropped sink still leaves a valid file.
 
+use crate::common;
 use crate::record_support;
 
 use record_support::*;
-use resodrive::record::mcap::{self, MessageStream, Summary};
+use resodrive::record::mcap::{self, MessageStream};
 use resodrive::record::{METADATA_NAME, McapConfig, McapSink, ZSTD_LEVELS, time_ns};
 use std::collections::BTreeMap;
 use std::io::{Cursor, Seek, SeekFrom, Write};
@@ -50,9 +51,7 @@ fn counts_by_topic(bytes: &[u8]) -> BTreeMap<String, u64> {
 #[test]
 fn every_channel_has_its_schema_and_message_count() {
     let bytes = mcap_bytes(CYCLES, &config(), 7);
-    let summary = Summary::read(&bytes)
-        .expect("summary parses")
-        .expect("file has a summary");
+    let summary = common::mcap_summary(&bytes);
 
     let mut schemas = BTreeMap::new();
     for channel in summary.channels.values() {
@@ -118,9 +117,7 @@ fn every_channel_has_its_schema_and_message_count() {
 #[test]
 fn chunks_are_zstd_and_indexed() {
     let bytes = mcap_bytes(CYCLES, &config(), 7);
-    let summary = Summary::read(&bytes)
-        .expect("summary parses")
-        .expect("file has a summary");
+    let summary = common::mcap_summary(&bytes);
     assert!(
         summary.chunk_indexes.len() > 1,
         "{} chunks",
@@ -215,9 +212,7 @@ fn every_zstd_level_reads_back_the_same_messages() {
 #[test]
 fn metadata_holds_stage_command_line_version_and_seed() {
     let bytes = mcap_bytes(10, &McapConfig::default(), 4242);
-    let summary = Summary::read(&bytes)
-        .expect("summary parses")
-        .expect("file has a summary");
+    let summary = common::mcap_summary(&bytes);
     let metadata =
         mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).expect("metadata reads");
     let info = run_info(4242);
@@ -331,9 +326,7 @@ fn no_substep_channel_unless_asked() {
         "{counts:?}"
     );
     assert_eq!(counts["/resodrive/x/servo"], 50);
-    let summary = Summary::read(&bytes)
-        .expect("summary parses")
-        .expect("file has a summary");
+    let summary = common::mcap_summary(&bytes);
     assert!(
         !summary
             .channels
@@ -353,9 +346,7 @@ fn a_dropped_sink_still_leaves_a_valid_indexed_file() {
         // An interrupted run: the sink goes out of scope without `finish`.
     }
     let bytes = std::fs::read(&path).expect("read back");
-    let summary = Summary::read(&bytes)
-        .expect("summary parses")
-        .expect("file has a summary");
+    let summary = common::mcap_summary(&bytes);
     assert_eq!(summary.metadata_indexes.len(), 1);
     let counts = counts_by_topic(&bytes);
     assert_eq!(counts["/resodrive/x/servo"], 300);

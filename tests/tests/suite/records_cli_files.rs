@@ -9,7 +9,7 @@ use crate::common;
 use crate::records_cli_support;
 
 use records_cli_support::*;
-use resodrive::record::mcap::{self, Summary};
+use resodrive::record::mcap;
 use resodrive::record::{McapConfig, time_ns};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -169,9 +169,7 @@ fn mcap_reads_back_with_the_rust_reader() {
     }
 
     // Summary section: statistics, zstd chunk index, the metadata record.
-    let summary = Summary::read(&run.mcap)
-        .expect("summary parses")
-        .expect("file has a summary");
+    let summary = common::mcap_summary(&run.mcap);
     let stats = summary.stats.as_ref().expect("statistics");
     assert_eq!(stats.message_count, messages.len() as u64);
     assert_eq!(stats.message_start_time, period);

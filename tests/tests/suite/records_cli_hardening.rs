@@ -113,9 +113,7 @@ fn stops_cleanly_on(signal: &str, code: i32) {
         assert!(partials(&dir, name).is_empty(), "{name}: temporaries left");
     }
     let bytes = std::fs::read(dir.join("long.mcap")).expect("MCAP in place");
-    resodrive::record::mcap::Summary::read(&bytes)
-        .expect("summary parses")
-        .expect("a closed MCAP has a summary");
+    common::mcap_summary(&bytes);
     let counts = counts(&messages(&bytes));
     assert_eq!(counts.get("/resodrive/x/servo").copied(), Some(cycle));
     let csv = std::fs::read_to_string(dir.join("long.csv")).expect("CSV in place");
@@ -156,9 +154,7 @@ fn a_killed_run_leaves_files_that_recover_and_read() {
     assert!(stdout.contains("complete chunks"), "{stdout}");
     let recovered = dir.join("long.mcap");
     let bytes = std::fs::read(&recovered).expect("recovered into long.mcap");
-    resodrive::record::mcap::Summary::read(&bytes)
-        .expect("summary parses")
-        .expect("the recovered file has a summary");
+    common::mcap_summary(&bytes);
     let messages = messages(&bytes);
     let servo: Vec<u64> = messages
         .iter()

@@ -73,9 +73,7 @@ fn sigint_stops_at_a_servo_boundary_and_leaves_a_readable_mcap() {
     // Renamed into place, valid, and holding exactly the cycles run.
     assert!(partial_of(&dir).is_none(), ".partial renamed away");
     let bytes = std::fs::read(&target).expect("the MCAP is in place");
-    let summary = resodrive::record::mcap::Summary::read(&bytes)
-        .expect("summary parses")
-        .expect("a closed file has a summary");
+    let summary = common::mcap_summary(&bytes);
     let messages = messages(&bytes);
     let counts = counts(&messages);
     assert_eq!(

@@ -158,10 +158,7 @@ impl Client {
 
 #[test]
 fn junk_floods_and_abrupt_clients_never_stop_the_server_answering() {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("serve");
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    let mcap = dir.join(format!("{}-robust.mcap", std::process::id()));
-    let _ = std::fs::remove_file(&mcap);
+    let mcap = common::scratch_dir("serve", "robust").join("robust.mcap");
     let server = Server::start(&["--max-clients", "3", "--mcap", mcap.to_str().unwrap()]);
 
     // The second client, answered throughout. The data recorder counts servo cycles from
@@ -300,9 +297,7 @@ fn junk_floods_and_abrupt_clients_never_stop_the_server_answering() {
         "{err}"
     );
     let bytes = std::fs::read(&mcap).expect("the MCAP is in place");
-    let summary = resodrive::record::mcap::Summary::read(&bytes)
-        .expect("summary parses")
-        .expect("a closed file has a summary");
+    let summary = common::mcap_summary(&bytes);
     let count = summary.stats.as_ref().expect("statistics").message_count;
     assert!(
         count > 2 * after,
@@ -344,10 +339,7 @@ pub(crate) fn cycles_reported(stderr: &str) -> u64 {
 
 #[test]
 fn sigint_closes_cleanly_with_every_cycle_recorded_and_remote_listening_warns() {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("serve");
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    let mcap = dir.join(format!("{}-sigint.mcap", std::process::id()));
-    let _ = std::fs::remove_file(&mcap);
+    let mcap = common::scratch_dir("serve", "sigint").join("sigint.mcap");
     let server = Server::start_at(
         "0.0.0.0:0",
         "0",
@@ -366,9 +358,7 @@ fn sigint_closes_cleanly_with_every_cycle_recorded_and_remote_listening_warns() 
     let cycles = cycles_reported(&err);
     assert!(cycles > 0, "{err}");
     let bytes = std::fs::read(&mcap).expect("the MCAP is in place");
-    let summary = resodrive::record::mcap::Summary::read(&bytes)
-        .expect("summary parses")
-        .expect("a closed file has a summary");
+    let summary = common::mcap_summary(&bytes);
     let counts = &summary
         .stats
         .as_ref()

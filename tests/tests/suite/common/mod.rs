@@ -292,3 +292,10 @@ pub fn python_message_total(topics: &serde_json::Value) -> u64 {
         .filter_map(|t| t["count"].as_u64())
         .sum()
 }
+
+/// The summary section of a closed MCAP file; panics if it does not parse or is missing.
+pub fn mcap_summary(bytes: &[u8]) -> resodrive::record::mcap::Summary {
+    resodrive::record::mcap::Summary::read(bytes)
+        .expect("summary parses")
+        .expect("a closed MCAP file has a summary")
+}
