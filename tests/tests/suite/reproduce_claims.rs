@@ -6,7 +6,6 @@ use crate::common;
 
 use resodrive::core::Real;
 use resodrive::reproduce::{self, ExperimentKind, Options, Reproduction, report};
-use resodrive::sim::stage::load_stage;
 use serde_json::Value;
 use std::sync::OnceLock;
 use std::sync::atomic::AtomicBool;
@@ -366,12 +365,7 @@ fn both_drives_of_every_pair_run_the_same_stage_but_for_the_drive_type() {
                 }
                 // Load both stages again from the file and compare them without the drive tables.
                 let load = |o: &[String]| {
-                    let mut value = serde_json::to_value(
-                        &load_stage(&plan.options.stage_path, o)
-                            .expect("loads")
-                            .config,
-                    )
-                    .expect("serializes");
+                    let mut value = common::stage_json(&plan.options.stage_path, o);
                     let drive = value["axis"][0]["drive"]["type"].clone();
                     for axis in value["axis"].as_array_mut().expect("axes") {
                         axis.as_object_mut().expect("table").remove("drive");
@@ -421,32 +415,16 @@ fn the_report_states_what_the_results_say() {
             .split("\n## ")
             .next()
             .expect("body");
-        let agrees = section
-            .split("**Does not agree")
-            .next()
-            .expect("agrees part");
-        let disagrees = section
-            .split("**Does not agree")
-            .nth(1)
-            .expect("disagrees part");
-        let agrees = agrees
-            .split("**Other comparisons")
-            .next()
-            .expect("agrees list");
-        let disagrees = disagrees
-            .split("**Other comparisons")
-            .next()
-            .expect("disagrees list");
-        assert_eq!(
-            agrees.lines().filter(|l| l.starts_with("- ")).count(),
-            passed,
-            "{section}"
-        );
-        assert_eq!(
-            disagrees.lines().filter(|l| l.starts_with("- ")).count(),
-            targets.len() - passed,
-            "{section}"
-        );
+        let (agrees, disagrees) = section
+            .split_once("**Does not agree")
+            .expect("an agrees and a disagrees part");
+        // The list items of a part, up to the comparisons without a rule.
+        let items = |part: &str| {
+            let list = part.split("**Other comparisons").next().unwrap_or_default();
+            list.lines().filter(|l| l.starts_with("- ")).count()
+        };
+        assert_eq!(items(agrees), passed, "{section}");
+        assert_eq!(items(disagrees), targets.len() - passed, "{section}");
         for t in targets {
             let listed_in = |part: &str| {
                 part.lines()

@@ -93,12 +93,7 @@ fn a_configuration_changes_only_the_named_tables() {
     let v = serde_json::to_value(&r.results).expect("serializes");
     let rows = v["constant_velocity"].as_array().expect("rows");
     let strip = |overrides: &[String]| {
-        let mut value = serde_json::to_value(
-            &load_stage(&plan.options.stage_path, overrides)
-                .expect("loads")
-                .config,
-        )
-        .expect("serializes");
+        let mut value = common::stage_json(&plan.options.stage_path, overrides);
         let axis = value["axis"][0].as_object_mut().expect("table").clone();
         for a in value["axis"].as_array_mut().expect("axes") {
             let t = a.as_object_mut().expect("table");

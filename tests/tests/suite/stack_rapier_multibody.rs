@@ -56,7 +56,7 @@ use rapier3d_f64::prelude::{
 use resodrive::core::Real;
 use resodrive::sim::engine::Engine;
 use resodrive::sim::stack::{JointMotion, Stack};
-use resodrive::sim::stage::{AxisKind, StageConfig};
+use resodrive::sim::stage::{AxisConfig, AxisKind, StageConfig};
 use resodrive::sim::trajectory::Trajectory;
 use std::f64::consts::TAU;
 
@@ -669,23 +669,27 @@ fn ramp(velocity: Real, acceleration: Real) -> Trajectory {
     }
 }
 
+/// The U-781 XY pair with its payload at `offset_m` [m] with inertia `inertia_kg_m2`
+/// [kg m²] (TOML arrays).
+fn xy_with_payload(offset_m: &str, inertia_kg_m2: &str) -> StageConfig {
+    let offset = format!("payload.offset_m={offset_m}");
+    let inertia = format!("payload.inertia_kg_m2={inertia_kg_m2}");
+    stage("u781-xy.toml", &[offset.as_str(), inertia.as_str()])
+}
+
+/// The rotary axis of rotary-stage.toml, named `r`.
+fn rotor() -> AxisConfig {
+    let mut r = stage("rotary-stage.toml", &[]).axes.remove(0);
+    r.name = "r".into();
+    r
+}
+
 /// A rotation stage under the U-781 XY pair: the rotary axis of rotary-stage.toml at the
 /// bottom, x on its rotor 10 mm up and 5 mm off the axis, y on x, the XY payload on y.
 fn rotary_under_xy() -> StageConfig {
-    let rot = stage("rotary-stage.toml", &[]);
-    let mut st = stage(
-        "u781-xy.toml",
-        &[
-            "payload.offset_m=[0.01, -0.005, 0.02]",
-            "payload.inertia_kg_m2=[1e-4, 2e-4, 3e-4]",
-        ],
-    );
-    let mut r = rot.axes[0].clone();
-    r.name = "r".into();
-    let mut axes = vec![r];
-    for a in st.axes.drain(..) {
-        axes.push(a);
-    }
+    let mut st = xy_with_payload("[0.01, -0.005, 0.02]", "[1e-4, 2e-4, 3e-4]");
+    let mut axes = vec![rotor()];
+    axes.append(&mut st.axes);
     axes[1].parent = "r".into();
     axes[1].offset_m = [0.005, 0.0, 0.01];
     st.axes = axes;
@@ -695,16 +699,8 @@ fn rotary_under_xy() -> StageConfig {
 
 /// A rotation stage on top of the U-781 XY pair: the rotor on y, the payload off its axis.
 fn rotary_on_xy() -> StageConfig {
-    let rot = stage("rotary-stage.toml", &[]);
-    let mut st = stage(
-        "u781-xy.toml",
-        &[
-            "payload.offset_m=[0.004, 0.003, 0.01]",
-            "payload.inertia_kg_m2=[2e-5, 2e-5, 4e-5]",
-        ],
-    );
-    let mut r = rot.axes[0].clone();
-    r.name = "r".into();
+    let mut st = xy_with_payload("[0.004, 0.003, 0.01]", "[2e-5, 2e-5, 4e-5]");
+    let mut r = rotor();
     r.parent = "y".into();
     r.offset_m = [0.0, 0.0, 0.012];
     st.axes.push(r);

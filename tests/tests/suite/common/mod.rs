@@ -299,3 +299,9 @@ pub fn mcap_summary(bytes: &[u8]) -> resodrive::record::mcap::Summary {
         .expect("summary parses")
         .expect("a closed MCAP file has a summary")
 }
+
+/// The stage file `path` loaded with `overrides` (`--set` form), as JSON.
+pub fn stage_json(path: &Path, overrides: &[String]) -> serde_json::Value {
+    let loaded = resodrive::sim::stage::load_stage(path, overrides).expect("loads");
+    serde_json::to_value(&loaded.config).expect("serializes")
+}
