@@ -215,21 +215,13 @@ impl FrictionLaw for Gms {
                 format!("needs 1 to {MAX_GMS_ELEMENTS} elements, got {m}"),
             ));
         }
-        for (i, &k) in p.element_stiffness_n_per_m.iter().enumerate() {
-            ParamError::positive(&format!("element_stiffness_n_per_m[{i}]"), k)?;
-        }
-        if p.element_capacity_fractions.len() != m {
-            return Err(ParamError::new(
-                "element_capacity_fractions",
-                format!(
-                    "needs one entry per element ({m}), got {}",
-                    p.element_capacity_fractions.len()
-                ),
-            ));
-        }
-        for (i, &a) in p.element_capacity_fractions.iter().enumerate() {
-            ParamError::in_range(&format!("element_capacity_fractions[{i}]"), a, 0.0, 1.0)?;
-        }
+        let stiffness = &p.element_stiffness_n_per_m;
+        check_each("element_stiffness_n_per_m", stiffness, ParamError::positive)?;
+        let fractions = &p.element_capacity_fractions;
+        check_per_element("element_capacity_fractions", fractions.len(), m, false)?;
+        check_each("element_capacity_fractions", fractions, |key, a| {
+            ParamError::in_range(key, a, 0.0, 1.0)
+        })?;
         let sum: Real = p.element_capacity_fractions.iter().sum();
         if (sum - 1.0).abs() > 1e-9 {
             return Err(ParamError::new(
@@ -237,19 +229,13 @@ impl FrictionLaw for Gms {
                 format!("must sum to 1, got {sum}"),
             ));
         }
-        if !p.element_damping_n_s_per_m.is_empty() && p.element_damping_n_s_per_m.len() != m {
-            return Err(ParamError::new(
-                "element_damping_n_s_per_m",
-                format!(
-                    "needs one entry per element ({m}) or none, got {}",
-                    p.element_damping_n_s_per_m.len()
-                ),
-            ));
-        }
-        for (i, &c) in p.element_damping_n_s_per_m.iter().enumerate() {
-            ParamError::non_negative(&format!("element_damping_n_s_per_m[{i}]"), c)?;
-        }
-        Ok(())
+        let damping = &p.element_damping_n_s_per_m;
+        check_per_element("element_damping_n_s_per_m", damping.len(), m, true)?;
+        check_each(
+            "element_damping_n_s_per_m",
+            damping,
+            ParamError::non_negative,
+        )
     }
 
     fn reset(&mut self) {
@@ -263,6 +249,31 @@ impl FrictionLaw for Gms {
             self.z.iter().sum::<Real>() / self.z.len() as Real
         }
     }
+}
+
+/// `Ok` if the list `key` has `len` = `m` entries, one per element (or none, where
+/// `optional`).
+fn check_per_element(key: &str, len: usize, m: usize, optional: bool) -> Result<(), ParamError> {
+    if len == m || (optional && len == 0) {
+        return Ok(());
+    }
+    let or_none = if optional { " or none" } else { "" };
+    Err(ParamError::new(
+        key,
+        format!("needs one entry per element ({m}){or_none}, got {len}"),
+    ))
+}
+
+/// `check` on every entry of the list `key`, each named by its index (`key[3]`).
+fn check_each(
+    key: &str,
+    values: &[Real],
+    check: impl Fn(&str, Real) -> Result<(), ParamError>,
+) -> Result<(), ParamError> {
+    for (i, &value) in values.iter().enumerate() {
+        check(&format!("{key}[{i}]"), value)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -347,28 +347,26 @@ where
             .label(d.label())
             .legend(line_key(c));
     }
-    let mut mark = |f_hz: Real, what: String, c: RGBColor| -> DrawResult {
+    // The marked frequencies: ω_n and the paper's ω0, where known and within the axis.
+    let marks = [
+        p.omega_n_rad_s.map(|w| {
+            (
+                w,
+                format!("ω_n = {w:.0} rad/s (eq. 12)"),
+                RGBColor(0, 140, 0),
+            )
+        }),
+        p.paper_omega0_rad_s
+            .map(|w| (w, format!("paper ω0 ≈ {w:.0} rad/s"), RGBColor(150, 0, 150))),
+    ];
+    for (w, what, c) in marks.into_iter().flatten() {
+        let f_hz = w / std::f64::consts::TAU;
         if f_hz > 5.0 && f_hz < f_hi {
             chart
                 .draw_series(std::iter::once(vertical(f_hz, lo, hi, c.stroke_width(2))))?
                 .label(what)
                 .legend(line_key(c.stroke_width(2)));
         }
-        Ok(())
-    };
-    if let Some(w) = p.omega_n_rad_s {
-        mark(
-            w / std::f64::consts::TAU,
-            format!("ω_n = {w:.0} rad/s (eq. 12)"),
-            RGBColor(0, 140, 0),
-        )?;
-    }
-    if let Some(w) = p.paper_omega0_rad_s {
-        mark(
-            w / std::f64::consts::TAU,
-            format!("paper ω0 ≈ {w:.0} rad/s"),
-            RGBColor(150, 0, 150),
-        )?;
     }
     legend(&mut chart).draw()?;
     Ok(())

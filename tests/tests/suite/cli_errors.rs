@@ -28,7 +28,7 @@ fn check_fails_at(fixture: &str, needle: &str, occurrence: usize, key_path: &str
     let path = bad_file(fixture);
     let text = std::fs::read_to_string(&path).expect("fixture");
     let (line, column) = position_of(&text, needle, occurrence);
-    let out = common::resodrive([std::ffi::OsStr::new("check"), path.as_os_str()]);
+    let out = common::check(&path);
     let message = common::refused(&out, fixture);
     let expected = format!("error: {}:{line}:{column}: {key_path}: ", path.display());
     assert!(
@@ -271,7 +271,7 @@ fn bad_values_from_set_name_the_override() {
 #[test]
 fn unreadable_and_unparsable_files() {
     let missing = common::data_file("bad/no-such-stage.toml");
-    let out = common::resodrive([std::ffi::OsStr::new("check"), missing.as_os_str()]);
+    let out = common::check(&missing);
     assert_eq!(out.status.code(), Some(2), "{}", common::stderr(&out));
     assert!(
         common::stderr(&out).contains("no-such-stage.toml"),
@@ -282,7 +282,7 @@ fn unreadable_and_unparsable_files() {
     std::fs::create_dir_all(&dir).expect("temp dir");
     let broken = dir.join("broken.toml");
     std::fs::write(&broken, "name = \"broken\"\n[[axis]\nname = \"x\"\n").expect("write");
-    let out = common::resodrive([std::ffi::OsStr::new("check"), broken.as_os_str()]);
+    let out = common::check(&broken);
     let message = common::refused(&out, "");
     assert!(
         message.starts_with(&format!("error: {}:2:", broken.display())),

@@ -249,7 +249,7 @@ fn bad_keys_exit_2_naming_the_key() {
         assert!(text.contains(from), "{from}");
         let bad = dir.join("bad.toml");
         std::fs::write(&bad, text.replace(from, to)).expect("write");
-        let o = common::resodrive([std::ffi::OsStr::new("check"), bad.as_os_str()]);
+        let o = common::check(&bad);
         let message = common::refused(&o, to);
         let line = text
             .lines()
@@ -262,25 +262,25 @@ fn bad_keys_exit_2_naming_the_key() {
         );
         assert!(message.contains(fragment), "{to}: {message}");
     }
+    // `check` of a stage with `--set`s, which must refuse it: its message.
+    let refused_with = |stage: &std::path::Path, sets: &[&str]| {
+        common::refused(&common::resodrive_with_sets("check", stage, sets), "")
+    };
     // Through --set, on the preset retyped to this drive.
-    let o = common::resodrive_with_sets(
-        "check",
+    let message = refused_with(
         &preset,
         &["x.drive.type=two_source_phase", "x.drive.phase_span_rad=-1"],
     );
-    let message = common::refused(&o, "");
     assert!(
         message.contains("--set x.drive.phase_span_rad=-1: axis[0].drive.phase_span_rad: "),
         "{message}"
     );
     // A motor that reads one electrode only refuses the drive, naming the drive table.
     let inertia = common::workspace_root().join("stages/inertia-linear.toml");
-    let o = common::resodrive_with_sets(
-        "check",
+    let message = refused_with(
         &inertia,
         &["x.drive.type=two_source_phase", "x.drive.f1_hz=156000.0"],
     );
-    let message = common::refused(&o, "");
     assert!(
         message.contains("axis[0].drive: drive `two_source_phase` excites both electrodes"),
         "{message}"

@@ -163,7 +163,7 @@ fn every_plugin_runs_100_servo_cycles_without_nan() {
 #[test]
 fn cli_checks_and_runs_the_fixture() {
     let fixture = common::data_file("every-plugin.toml");
-    let out = common::resodrive([std::ffi::OsStr::new("check"), fixture.as_os_str()]);
+    let out = common::check(&fixture);
     assert_eq!(out.status.code(), Some(0), "{}", common::stderr(&out));
     assert!(
         common::stdout(&out).contains("6 axes"),

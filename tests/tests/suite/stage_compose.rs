@@ -32,7 +32,7 @@ fn load(path: &Path) -> StageConfig {
 
 /// Runs `resodrive check FILE`, asserting exit 2; the first line of standard error.
 fn check_error(file: &Path) -> String {
-    let out = common::resodrive([std::ffi::OsStr::new("check"), file.as_os_str()]);
+    let out = common::check(file);
     let message = common::refused(&out, "");
     message.lines().next().unwrap_or_default().to_string()
 }

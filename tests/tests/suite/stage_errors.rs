@@ -229,7 +229,7 @@ fn json_stage_files_locate_semantic_errors() {
     let dir = scratch("json-ok");
     let file = dir.join("ok.json");
     std::fs::write(&file, preset_json(|_| {})).expect("write");
-    let out = common::resodrive([std::ffi::OsStr::new("check"), file.as_os_str()]);
+    let out = common::check(&file);
     assert_eq!(out.status.code(), Some(0), "{}", common::stderr(&out));
     std::fs::remove_dir_all(&dir).ok();
 }

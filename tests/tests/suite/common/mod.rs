@@ -156,6 +156,11 @@ where
     run_in(&workspace_root(), args)
 }
 
+/// Runs `resodrive check STAGE` from the workspace root.
+pub fn check(stage: &Path) -> Output {
+    resodrive([std::ffi::OsStr::new("check"), stage.as_os_str()])
+}
+
 /// Runs `resodrive COMMAND STAGE --set S…` (one `--set` for each of `sets`) from the
 /// workspace root.
 pub fn resodrive_with_sets(command: &str, stage: &Path, sets: &[&str]) -> Output {
