@@ -215,11 +215,9 @@ fn check_trace(trace: &[TracePoint]) -> Result<(), Error> {
 
 /// The first internal step of a trace run [s] (1 µs if there is none).
 fn first_step(trace: &[TracePoint], counts: &[u64]) -> Real {
-    trace
-        .windows(2)
-        .zip(counts)
-        .find(|(_, n)| **n > 0)
-        .map_or(1e-6, |(pair, n)| (pair[1].t_s - pair[0].t_s) / *n as Real)
+    segments(trace, counts)
+        .find(|segment| segment.substeps > 0)
+        .map_or(1e-6, |segment| segment.step_s)
 }
 
 /// One interval of a trace between consecutive rows, cut into `substeps` equal steps.
