@@ -49,6 +49,30 @@ macro_rules! coefficient_accessors {
 }
 pub(crate) use coefficient_accessors;
 
+/// [`FrictionLaw::reset`](crate::FrictionLaw::reset),
+/// [`FrictionLaw::state`](crate::FrictionLaw::state) (1 stuck, 0 sliding) and
+/// [`FrictionLaw::holding_capacity_n`](crate::FrictionLaw::holding_capacity_n) of a law that
+/// steps with [`karnopp_step`] and keeps `stuck: bool` and `mu_static` in fields.
+macro_rules! karnopp_state {
+    () => {
+        fn reset(&mut self) {
+            self.stuck = false;
+        }
+
+        fn state(&self) -> Real {
+            if self.stuck { 1.0 } else { 0.0 }
+        }
+
+        // Karnopp at rest (`karnopp_step`): held while |applied| ≤ μs N, friction = applied,
+        // and the only state, `stuck`, is already true after one held step.
+        #[inline(always)]
+        fn holding_capacity_n(&self, normal_load_n: Real) -> Option<Real> {
+            (normal_load_n > 0.0).then_some(self.mu_static * normal_load_n)
+        }
+    };
+}
+pub(crate) use karnopp_state;
+
 /// The Stribeck level `g(|v|) = F_c + (F_s − F_c)·exp(−(|v|/v_s)^δ)` [N] (no viscous part)
 /// of a law whose `$law` holds `mu_static`, `mu_dynamic`, `stribeck_velocity_m_s` and
 /// `stribeck_exponent`, at speed `$speed` [m/s] and normal load `$load` [N]
@@ -222,12 +246,15 @@ pub(crate) fn limit(x: Real, bound: Real) -> Real {
     }
 }
 
-/// One step of the Karnopp stick logic shared by `coulomb` and `stribeck`.
+/// One step of the Karnopp stick logic shared by `coulomb` and `stribeck`, with
+/// `f_static = μs N` (`mu_static`) and `breakaway_n` = `mu_breakaway`·N, the sliding curve
+/// at `0⁺` (`F_c` for Coulomb, `F_s` for Stribeck).
 ///
+/// * `N ≤ 0` (lifted off, or NaN): no friction at all, the viscous term included.
 /// * `v = 0`: stuck while `|F_applied| ≤ f_static` (the friction balances the applied force);
 ///   otherwise the body breaks away in the direction of the applied force against
-///   `breakaway_n` (the sliding curve at `0⁺`: `F_c` for Coulomb, `F_s` for Stribeck).
-/// * `v ≠ 0`: sliding friction `sliding(v)`. If the velocity would reach zero or change sign
+///   `breakaway_n`.
+/// * `v ≠ 0`: sliding friction `sliding(v, N)`. If the velocity would reach zero or change sign
 ///   within the step, the zero crossing is located (at `τ·dt`, from the sliding force):
 ///   - `|F_applied| ≤ f_static`: the contact sticks there, `stuck = true`, with the force
 ///     that brings the body to exactly `v⁺ = 0` (`F_f = F_applied + m v/dt`);
@@ -240,10 +267,16 @@ pub(crate) fn limit(x: Real, bound: Real) -> Real {
 #[inline(always)]
 pub(crate) fn karnopp_step(
     input: &ContactInput,
-    f_static: Real,
-    breakaway_n: Real,
-    sliding: impl FnOnce(Real) -> Real,
+    mu_static: Real,
+    mu_breakaway: Real,
+    sliding: impl FnOnce(Real, Real) -> Real,
 ) -> ContactOutput {
+    let n = input.normal_load_n;
+    if !(n > 0.0) {
+        return ContactOutput::default();
+    }
+    let f_static = mu_static * n;
+    let breakaway_n = mu_breakaway * n;
     let v = input.velocity_m_s;
     let applied = input.applied_force_n;
     if v == 0.0 {
@@ -253,12 +286,9 @@ pub(crate) fn karnopp_step(
                 stuck: true,
             };
         }
-        return ContactOutput {
-            friction_force_n: breakaway_n.copysign(applied),
-            stuck: false,
-        };
+        return ContactOutput::unstuck(breakaway_n.copysign(applied));
     }
-    let friction = sliding(v);
+    let friction = sliding(v, n);
     // `dt/m` is a constant of the run: one division the compiler hoists out of a substep loop
     // (the slider's own update is written the same way, so the two share it).
     let v_next = v + (applied - friction) * (input.dt_s / input.mass_kg);
@@ -274,15 +304,11 @@ pub(crate) fn karnopp_step(
         // Fraction of the step before the zero crossing; (friction − applied) has the sign of
         // v and |·| ≥ m|v|/dt here, so τ ∈ (0, 1].
         let tau = (v * input.mass_kg / ((friction - applied) * input.dt_s)).clamp(0.0, 1.0);
-        return ContactOutput {
-            friction_force_n: tau * friction + (1.0 - tau) * breakaway_n.copysign(applied),
-            stuck: false,
-        };
+        return ContactOutput::unstuck(
+            tau * friction + (1.0 - tau) * breakaway_n.copysign(applied),
+        );
     }
-    ContactOutput {
-        friction_force_n: friction,
-        stuck: false,
-    }
+    ContactOutput::unstuck(friction)
 }
 
 /// Checks the common keys `mu_static`, `mu_dynamic`, `sigma2_n_s_per_m` and `μs ≥ μd`.

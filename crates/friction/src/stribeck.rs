@@ -1,8 +1,8 @@
 //! Stribeck friction with stiction and Karnopp-style exact stick.
 
 use crate::common::{
-    coefficient_accessors, default_stribeck_exponent, karnopp_step, sliding_steady_state,
-    stribeck_decay, stribeck_level, validate_common, validate_stribeck,
+    coefficient_accessors, default_stribeck_exponent, karnopp_state, karnopp_step,
+    sliding_steady_state, stribeck_decay, stribeck_level, validate_common, validate_stribeck,
 };
 use crate::{ContactInput, ContactOutput, FrictionLaw};
 use resodrive_core::{ParamError, Real};
@@ -78,14 +78,8 @@ impl FrictionLaw for Stribeck {
     // Always inlined into a monomorphized substep loop (docs/performance.md).
     #[inline(always)]
     fn step(&mut self, input: &ContactInput) -> ContactOutput {
-        let n = input.normal_load_n;
-        if !(n > 0.0) {
-            self.stuck = false;
-            return ContactOutput::default();
-        }
-        let f_static = self.mu_static * n;
         let this = &*self;
-        let out = karnopp_step(input, f_static, f_static, |v| {
+        let out = karnopp_step(input, this.mu_static, this.mu_static, |v, n| {
             this.level(v.abs(), n).copysign(v) + this.sigma2_n_s_per_m * v
         });
         self.stuck = out.stuck;
@@ -104,18 +98,5 @@ impl FrictionLaw for Stribeck {
         validate_stribeck(self.stribeck_velocity_m_s, self.stribeck_exponent)
     }
 
-    fn reset(&mut self) {
-        self.stuck = false;
-    }
-
-    fn state(&self) -> Real {
-        if self.stuck { 1.0 } else { 0.0 }
-    }
-
-    // Karnopp at rest (`karnopp_step`): held while |applied| ≤ μs N, friction = applied,
-    // and the only state, `stuck`, is already true after one held step.
-    #[inline(always)]
-    fn holding_capacity_n(&self, normal_load_n: Real) -> Option<Real> {
-        (normal_load_n > 0.0).then_some(self.mu_static * normal_load_n)
-    }
+    karnopp_state!();
 }

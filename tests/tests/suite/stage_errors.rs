@@ -59,8 +59,7 @@ fn check_error(file: &std::path::Path, args: &[&str]) -> String {
     let mut all = vec![std::ffi::OsStr::new("check"), file.as_os_str()];
     all.extend(args.iter().map(std::ffi::OsStr::new));
     let out = common::resodrive(all);
-    let message = common::stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{message}");
+    let message = common::refused(&out, "");
     assert!(common::stdout(&out).is_empty(), "{message}");
     message.lines().next().unwrap_or_default().to_string()
 }
@@ -230,7 +229,7 @@ fn json_stage_files_locate_semantic_errors() {
     let dir = scratch("json-ok");
     let file = dir.join("ok.json");
     std::fs::write(&file, preset_json(|_| {})).expect("write");
-    let out = common::resodrive([std::ffi::OsStr::new("check"), file.as_os_str()]);
+    let out = common::check(&file);
     assert_eq!(out.status.code(), Some(0), "{}", common::stderr(&out));
     std::fs::remove_dir_all(&dir).ok();
 }

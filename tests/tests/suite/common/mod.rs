@@ -31,6 +31,15 @@ pub const AXIS_CSV_COLUMNS: &[&str] = &[
     "vibrator_tip_velocity_m_s",
 ];
 
+/// The numbers every axis of `run --json`'s `axes` reports.
+pub const AXIS_SUMMARY_NUMBERS: &[&str] = &[
+    "max_abs_error_nm",
+    "rms_error_nm",
+    "mean_velocity_mm_s",
+    "velocity_ripple",
+    "noise_level_db",
+];
+
 /// The workspace root (the parent of this crate's directory).
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -147,6 +156,11 @@ where
     run_in(&workspace_root(), args)
 }
 
+/// Runs `resodrive check STAGE` from the workspace root.
+pub fn check(stage: &Path) -> Output {
+    resodrive([std::ffi::OsStr::new("check"), stage.as_os_str()])
+}
+
 /// Runs `resodrive COMMAND STAGE --set S…` (one `--set` for each of `sets`) from the
 /// workspace root.
 pub fn resodrive_with_sets(command: &str, stage: &Path, sets: &[&str]) -> Output {
@@ -217,6 +231,14 @@ pub fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
+/// The standard error of a command that had to refuse its input (exit status 2); `what`
+/// (the case) begins the failure message otherwise.
+pub fn refused(out: &Output, what: impl std::fmt::Display) -> String {
+    let stderr = stderr(out);
+    assert_eq!(out.status.code(), Some(2), "{what}: {stderr}");
+    stderr
+}
+
 /// Runs `resodrive ARGS…`, asserts exit status 0 and parses standard output as JSON.
 pub fn resodrive_json<I, S>(args: I) -> serde_json::Value
 where
@@ -264,4 +286,27 @@ pub fn read_with_python(mcap: &Path, wav: &Path) -> serde_json::Value {
         output.status
     );
     serde_json::from_slice(&output.stdout).expect("read_mcap.py prints JSON")
+}
+
+/// The messages of all topics in [`read_with_python`]'s `topics` (each `{"count": n, …}`).
+pub fn python_message_total(topics: &serde_json::Value) -> u64 {
+    topics
+        .as_object()
+        .expect("topics")
+        .values()
+        .filter_map(|t| t["count"].as_u64())
+        .sum()
+}
+
+/// The summary section of a closed MCAP file; panics if it does not parse or is missing.
+pub fn mcap_summary(bytes: &[u8]) -> resodrive::record::mcap::Summary {
+    resodrive::record::mcap::Summary::read(bytes)
+        .expect("summary parses")
+        .expect("a closed MCAP file has a summary")
+}
+
+/// The stage file `path` loaded with `overrides` (`--set` form), as JSON.
+pub fn stage_json(path: &Path, overrides: &[String]) -> serde_json::Value {
+    let loaded = resodrive::sim::stage::load_stage(path, overrides).expect("loads");
+    serde_json::to_value(&loaded.config).expect("serializes")
 }
