@@ -211,8 +211,9 @@ pub enum Stepping {
     /// a servo cycle: as few substeps as the envelopes need, `envelope_substeps_per_beat`
     /// per period of their fastest change over the cycle (`ModeBank::envelope_rate_rad_s`:
     /// DSDF's beat at the servo rate takes 32 by default), at least
-    /// [`MIN_ENVELOPE_SUBSTEPS`] and at most `substeps`. The modes, the rocking and LuGre's bristles are advanced exactly
-    /// whatever the substep, so what the coarser grid changes is where within a cycle the
+    /// [`MIN_ENVELOPE_SUBSTEPS`] and at most `substeps`. The modes, the rocking and LuGre's
+    /// bristles are advanced exactly whatever the substep, so what the coarser grid changes
+    /// is where within a cycle the
     /// slider's stick and slip begin (docs/performance.md gives the error measured against
     /// `fixed`, and the `motor_stepping` test bounds it). The per-pulse readings and the tip
     /// contact resolve the carrier and keep `substeps`.
